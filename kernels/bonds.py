@@ -1,0 +1,101 @@
+"""Bond forces: the micro-plastic bond law (Eq 2), compression-only yield (Eq 6-7, 11),
+tension/compression failure (Eq 8, sec 3.1) and per-point damage counters (Eq 9).
+
+Layout: point i owns its directed bonds in slots k = 0..bond_count[i)-1, stored bond-major
+at k * n_points + i, so consecutive threads read consecutive words. Both directions of a
+bond are stored; each is evaluated from the same positions with the same arithmetic, so they
+break and yield together and the sum over a point's own bonds obeys Newton's third law
+without atomics.
+"""
+
+import functools
+
+import warp as wp
+
+from .types import vec3_of
+
+
+@functools.cache
+def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, compressive_failure: bool):
+    vec3 = vec3_of(scalar)
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def bond_forces(
+        x0: wp.array(dtype=vec3),
+        u: wp.array(dtype=vec3),
+        partner: wp.array(dtype=wp.int32),
+        bond_count: wp.array(dtype=wp.int32),
+        alive: wp.array(dtype=wp.uint8),
+        plastic_stretch: wp.array(dtype=scalar),
+        c0: scalar,
+        inv_delta2: scalar,
+        volume: scalar,
+        inv_density: scalar,
+        s0: scalar,
+        sc: scalar,
+        s_yield: scalar,
+        acc: wp.array(dtype=vec3),
+        broken: wp.array(dtype=wp.int32),
+        broken_total: wp.array(dtype=wp.int32),
+        damage_sum: wp.array(dtype=wp.float64),
+    ):
+        i = wp.tid()
+        n = x0.shape[0]
+        xi_i = x0[i]
+        u_i = u[i]
+        f = vec3()
+        newly = int(0)
+        for k in range(bond_count[i]):
+            b = k * n + i
+            if wp.static(damage):
+                if alive[b] == wp.uint8(0):
+                    continue
+            j = partner[b]
+            xi = x0[j] - xi_i
+            y = xi + (u[j] - u_i)
+            r0 = wp.length(xi)
+            r = wp.length(y)
+            s = (r - r0) / r0
+            if wp.static(damage):
+                broke = s >= s0
+                if wp.static(compressive_failure):
+                    broke = broke or s <= sc
+                if broke:
+                    alive[b] = wp.uint8(0)
+                    newly += 1
+                    continue
+            elastic = s
+            if wp.static(plastic):
+                sp = plastic_stretch[b]
+                # Ice yields only in compression: s_p follows s so that s - s_p = -s_Y.
+                if s - sp < -s_yield:
+                    sp = s + s_yield
+                    plastic_stretch[b] = sp
+                elastic = s - sp
+            c = c0
+            if wp.static(parabolic):
+                c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
+            if r > scalar(0.0):
+                f += (c * elastic * volume / r) * y
+        acc[i] = f * inv_density
+        if wp.static(damage):
+            if newly > 0:
+                broken[i] = broken[i] + newly
+                wp.atomic_add(broken_total, 0, newly)
+                wp.atomic_add(damage_sum, 0, wp.float64(newly) / wp.float64(bond_count[i]))
+
+    return bond_forces
+
+
+def eval_bond_forces(model, state):
+    """acc <- sum_j f(eta, xi) V_j / rho for every point; breaks and yields bonds in place."""
+    m = model
+    kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.compressive_failure)
+    wp.launch(
+        kernel,
+        dim=m.n_points,
+        inputs=[m.x0, state.u, m.bond_partner, m.bond_count, state.bond_alive, state.plastic_stretch,
+                m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield],
+        outputs=[state.acc, state.broken_count, state.broken_total, state.damage_sum],
+        device=m.device,
+    )

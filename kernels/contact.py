@@ -1,0 +1,77 @@
+"""Rigid-cylinder contact by relocation (Eq 12-16), for cylinders of any axis.
+
+After the predictor, a point closer than R to a cylinder's axis is moved radially out to the
+surface by d = R - d0 along the radial unit normal n (Eq 12-13); its velocity is reset from
+the corrected displacement, v_c = (u_c - u(n)) / dt = v_p + d n / dt (Eq 14); and the force it
+puts on the cylinder is F_k = -rho V (v_c - v_p) / dt = -rho V d n / dt^2 (Eq 15), summed with
+atomics (Eq 16). Points of a boundary set are held by it and are not relocated.
+"""
+
+import functools
+
+import warp as wp
+
+from .types import vec3_of
+
+
+@functools.cache
+def relocation_kernel(scalar, has_bc: bool):
+    vec3 = vec3_of(scalar)
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def relocate(
+        x0: wp.array(dtype=vec3),
+        u: wp.array(dtype=vec3),
+        v: wp.array(dtype=vec3),
+        bc_index: wp.array(dtype=wp.int32),
+        center: wp.array(dtype=wp.vec3d),
+        axis: wp.array(dtype=wp.vec3d),
+        radius: wp.array(dtype=wp.float64),
+        point_mass_kg: wp.float64,
+        dt: wp.float64,
+        force: wp.array(dtype=wp.vec3d),
+        contacts: wp.array(dtype=wp.int32),
+    ):
+        i = wp.tid()
+        if wp.static(has_bc):
+            if bc_index[i] >= 0:
+                return
+        y = wp.vec3d(x0[i] + u[i])
+        moved = wp.vec3d()
+        for b in range(center.shape[0]):
+            rel = y + moved - center[b]
+            a = axis[b]
+            radial = rel - wp.dot(rel, a) * a
+            d0 = wp.length(radial)
+            R = radius[b]
+            if d0 < R:
+                n = wp.vec3d(0.0)
+                if d0 > wp.float64(0.0):
+                    n = radial / d0
+                else:
+                    # On the axis: any normal will do; take one perpendicular to it.
+                    n = wp.normalize(wp.cross(a, wp.vec3d(a[1], a[2], a[0]) + wp.vec3d(0.1, 0.2, 0.3)))
+                shift = (R - d0) * n
+                moved = moved + shift
+                wp.atomic_add(force, b, -point_mass_kg * shift / (dt * dt))
+                wp.atomic_add(contacts, b, 1)
+        if wp.length_sq(moved) > wp.float64(0.0):
+            u[i] = u[i] + vec3(moved)
+            v[i] = v[i] + vec3(moved / dt)
+
+    return relocate
+
+
+def relocate_into_cylinders(model, state):
+    """Move points out of every cylinder at its position for the new time level."""
+    bodies = model.bodies
+    if bodies.count == 0:
+        return
+    wp.launch(
+        relocation_kernel(model.scalar, model.bc_index is not None),
+        dim=model.n_points,
+        inputs=[model.x0, state.u, state.v, model.bc_index, state.body_center, bodies.axis,
+                bodies.radius, model.point_mass_kg, float(model.dt_s)],
+        outputs=[state.body_force, state.contacts],
+        device=model.device,
+    )

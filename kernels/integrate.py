@@ -1,0 +1,50 @@
+"""Explicit central difference in leapfrog form (Eq 19):
+v(n+1/2) = v(n-1/2) + a(n) dt,  u(n+1) = u(n) + v(n+1/2) dt.
+Points of a boundary set take the set's prescribed velocity instead (zero when fixed).
+"""
+
+import functools
+
+import warp as wp
+
+from .types import vec3_of
+
+
+@functools.cache
+def integrate_kernel(scalar, has_bc: bool):
+    vec3 = vec3_of(scalar)
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def integrate(
+        u: wp.array(dtype=vec3),
+        v: wp.array(dtype=vec3),
+        acc: wp.array(dtype=vec3),
+        bc_index: wp.array(dtype=wp.int32),
+        bc_velocity: wp.array(dtype=vec3),
+        dt: scalar,
+        nonfinite: wp.array(dtype=wp.int32),
+    ):
+        i = wp.tid()
+        vi = v[i] + acc[i] * dt
+        if wp.static(has_bc):
+            b = bc_index[i]
+            if b >= 0:
+                vi = bc_velocity[b]
+        ui = u[i] + vi * dt
+        v[i] = vi
+        u[i] = ui
+        # A NaN or inf anywhere reaches u within a step or two: flag it for the host.
+        if not (wp.isfinite(ui[0]) and wp.isfinite(ui[1]) and wp.isfinite(ui[2])):
+            nonfinite[0] = 1
+
+    return integrate
+
+
+def integrate(model, state):
+    wp.launch(
+        integrate_kernel(model.scalar, model.bc_index is not None),
+        dim=model.n_points,
+        inputs=[state.u, state.v, state.acc, model.bc_index, model.bc_velocity, model.dt_s],
+        outputs=[state.nonfinite],
+        device=model.device,
+    )

@@ -1,0 +1,79 @@
+"""Neighbour search with a Warp hash grid into the padded bond-major bond list.
+
+Bonds join points with |x_j - x_i| <= delta (tested in float64, so the list is exactly that
+of a brute-force search). Each point's neighbours are sorted by index, which makes the layout
+the same on every device and run.
+"""
+
+import warp as wp
+
+from ..errors import WarpPdError
+
+
+@wp.kernel(enable_backward=False)
+def count_neighbors(
+    grid: wp.uint64,
+    points: wp.array(dtype=wp.vec3),
+    exact: wp.array(dtype=wp.vec3d),
+    query_radius: float,
+    delta: wp.float64,
+    counts: wp.array(dtype=wp.int32),
+):
+    i = wp.tid()
+    query = wp.hash_grid_query(grid, points[i], query_radius)
+    j = int(0)
+    c = int(0)
+    while wp.hash_grid_query_next(query, j):
+        if j != i and wp.length(exact[j] - exact[i]) <= delta:
+            c += 1
+    counts[i] = c
+
+
+@wp.kernel(enable_backward=False)
+def fill_neighbors(
+    grid: wp.uint64,
+    points: wp.array(dtype=wp.vec3),
+    exact: wp.array(dtype=wp.vec3d),
+    query_radius: float,
+    delta: wp.float64,
+    partner: wp.array(dtype=wp.int32),
+):
+    i = wp.tid()
+    n = points.shape[0]
+    query = wp.hash_grid_query(grid, points[i], query_radius)
+    j = int(0)
+    c = int(0)
+    while wp.hash_grid_query_next(query, j):
+        if j != i and wp.length(exact[j] - exact[i]) <= delta:
+            # Insertion sort into the point's strided slots keeps them ordered by index.
+            k = c
+            while k > 0 and partner[(k - 1) * n + i] > j:
+                partner[k * n + i] = partner[(k - 1) * n + i]
+                k -= 1
+            partner[k * n + i] = j
+            c += 1
+
+
+def build_bond_list(points64, delta, device):
+    """(partner, count, max_bonds) for points given as an (N, 3) float64 numpy array [m]."""
+    import numpy as np
+
+    n = len(points64)
+    exact = wp.array(points64, dtype=wp.vec3d, device=device)
+    points = wp.array(points64.astype(np.float32), dtype=wp.vec3, device=device)
+    grid = wp.HashGrid(128, 128, 128, device=device)
+    query_radius = float(delta) * (1.0 + 1e-4)  # a superset: the exact test is in float64
+    grid.build(points, query_radius)
+    counts = wp.zeros(n, dtype=wp.int32, device=device)
+    wp.launch(count_neighbors, dim=n, inputs=[grid.id, points, exact, query_radius, float(delta)],
+              outputs=[counts], device=device)
+    max_bonds = int(counts.numpy().max()) if n else 0
+    slots = max_bonds * n
+    if slots > 2**31 - 1:
+        raise WarpPdError(
+            f"the model needs {slots:,} bond slots ({n:,} points x {max_bonds} bonds), above the "
+            "2^31-1 that 32-bit bond indexing addresses; coarsen the lattice or reduce the horizon")
+    partner = wp.full(max(slots, 1), -1, dtype=wp.int32, device=device)
+    wp.launch(fill_neighbors, dim=n, inputs=[grid.id, points, exact, query_radius, float(delta)],
+              outputs=[partner], device=device)
+    return partner, counts, max_bonds

@@ -1,0 +1,124 @@
+"""The linearised bond stiffness, for the stable time step.
+
+Eq 20's bound adds the bond stiffnesses C_ij = c(xi)/|xi| of a point as if every bond pulled
+along one line: dt_i = sqrt(2 rho / sum_j C_ij V_j). The sharp limit of central difference is
+dt = 2 / omega_max, where omega_max^2 is the largest eigenvalue of
+(A w)_i = (1/rho) sum_j C_ij V_j (e_ij . (w_i - w_j)) e_ij,  e_ij = xi / |xi|,
+the linearised bond force over the mass (points of a boundary set held at w = 0).
+"""
+
+import functools
+
+import warp as wp
+
+from .types import vec3_of
+
+
+@wp.func
+def micromodulus(c0: wp.float64, r0: wp.float64, inv_delta2: wp.float64, parabolic: wp.int32):
+    if parabolic != 0:
+        return c0 * (wp.float64(1.0) - r0 * r0 * inv_delta2)
+    return c0
+
+
+@functools.cache
+def stiffness_kernels(scalar):
+    vec3 = vec3_of(scalar)
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def eq20_time_step(
+        x0: wp.array(dtype=vec3),
+        partner: wp.array(dtype=wp.int32),
+        bond_count: wp.array(dtype=wp.int32),
+        c0: wp.float64,
+        inv_delta2: wp.float64,
+        parabolic: wp.int32,
+        volume: wp.float64,
+        density: wp.float64,
+        dt_out: wp.array(dtype=wp.float64),
+    ):
+        i = wp.tid()
+        n = x0.shape[0]
+        total = wp.float64(0.0)
+        for k in range(bond_count[i]):
+            j = partner[k * n + i]
+            r0 = wp.length(wp.vec3d(x0[j] - x0[i]))
+            total += micromodulus(c0, r0, inv_delta2, parabolic) / r0 * volume
+        dt_out[i] = wp.sqrt(wp.float64(2.0) * density / total) if total > wp.float64(0.0) else wp.float64(1.0e30)
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def stiffness_matvec(
+        x0: wp.array(dtype=vec3),
+        partner: wp.array(dtype=wp.int32),
+        bond_count: wp.array(dtype=wp.int32),
+        held: wp.array(dtype=wp.int32),
+        c0: wp.float64,
+        inv_delta2: wp.float64,
+        parabolic: wp.int32,
+        volume: wp.float64,
+        inv_density: wp.float64,
+        w: wp.array(dtype=wp.vec3d),
+        out: wp.array(dtype=wp.vec3d),
+    ):
+        i = wp.tid()
+        n = x0.shape[0]
+        acc = wp.vec3d()
+        if held[i] == 0:
+            wi = w[i]
+            for k in range(bond_count[i]):
+                j = partner[k * n + i]
+                xi = wp.vec3d(x0[j] - x0[i])
+                r0 = wp.length(xi)
+                e = xi / r0
+                wj = w[j]
+                if held[j] != 0:
+                    wj = wp.vec3d(0.0)
+                acc += (micromodulus(c0, r0, inv_delta2, parabolic) / r0 * volume * wp.dot(e, wi - wj)) * e
+        out[i] = acc * inv_density
+
+    return eq20_time_step, stiffness_matvec
+
+
+@wp.kernel(enable_backward=False)
+def dot_products(a: wp.array(dtype=wp.vec3d), b: wp.array(dtype=wp.vec3d), out: wp.array(dtype=wp.float64)):
+    """out[0] += a.b, out[1] += b.b (summed over points)."""
+    i = wp.tid()
+    wp.atomic_add(out, 0, wp.dot(a[i], b[i]))
+    wp.atomic_add(out, 1, wp.dot(b[i], b[i]))
+
+
+@wp.kernel(enable_backward=False)
+def scale_into(src: wp.array(dtype=wp.vec3d), factor: wp.float64, dst: wp.array(dtype=wp.vec3d)):
+    i = wp.tid()
+    dst[i] = src[i] * factor
+
+
+def _common(model):
+    return [float(model.c0), float(model.inv_delta2), int(model.parabolic), float(model.volume_m3)]
+
+
+def eq20_time_steps(model, out):
+    """out[i] <- Eq 20's bound at point i [s]."""
+    k, _ = stiffness_kernels(model.scalar)
+    wp.launch(k, dim=model.n_points,
+              inputs=[model.x0, model.bond_partner, model.bond_count, *_common(model), float(model.density_kg_m3)],
+              outputs=[out], device=model.device)
+
+
+def apply_stiffness(model, held, w, out):
+    """out <- A w, the linearised bond stiffness over the mass [1/s^2]."""
+    _, k = stiffness_kernels(model.scalar)
+    wp.launch(k, dim=model.n_points,
+              inputs=[model.x0, model.bond_partner, model.bond_count, held, *_common(model),
+                      1.0 / model.density_kg_m3, w],
+              outputs=[out], device=model.device)
+
+
+def rayleigh_terms(model, w, aw, out):
+    """out <- (w . Aw, Aw . Aw), zeroed first."""
+    out.zero_()
+    wp.launch(dot_products, dim=model.n_points, inputs=[w, aw], outputs=[out], device=model.device)
+
+
+def normalise(model, src, factor, dst):
+    wp.launch(scale_into, dim=model.n_points, inputs=[src, float(factor)], outputs=[dst], device=model.device)

@@ -1,0 +1,307 @@
+"""Scenario configuration: frozen, validated dataclasses parsed from a TOML file.
+
+Units are SI throughout; each field's docstring (its `spec` doc) names the unit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from .errors import ConfigError
+from .schema import (all_positive, in_range, non_negative, nonzero_vector, parse, positive,
+                     spec)
+
+Vec3 = tuple[float, float, float]
+FACES = ("x-", "x+", "y-", "y+", "z-", "z+")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ScenarioInfo:
+    name: str = spec("short name of the scenario")
+    description: str = spec("one line saying what the scenario models", "")
+    reference: str | None = spec("published results to print beside ours", None,
+                                 choices=(None, "jia_ju_wang_table2"))
+
+
+@dataclass(frozen=True, kw_only=True)
+class Material:
+    density_kg_m3: float = spec("mass density rho [kg/m^3]", check=positive)
+    youngs_modulus_Pa: float = spec("Young's modulus E [Pa]", check=positive)
+    poisson_ratio: float = spec("Poisson ratio nu [-]; bond-based PD in 3D fixes it at 1/4", 0.25)
+    yield_strength_Pa: float | None = spec(
+        "yield strength sigma_s [Pa]; bonds yield in compression at s_Y = sigma_s/(3K) (Eq 11); "
+        "omit for an elastic material", None, check=positive)
+    compressive_strength_Pa: float | None = spec(
+        "compressive strength sigma_c [Pa]: s_c = -sigma_c/E, s_0 = |s_c|/strength_ratio (Eq 10, sec 3.1)",
+        None, check=positive)
+    tensile_strength_Pa: float | None = spec(
+        "tensile strength sigma_t [Pa]: s_0 = sigma_t/E, s_c = -strength_ratio*s_0 (Eq 10)",
+        None, check=positive)
+    strength_ratio: float = spec("compressive over tensile critical stretch |s_c|/s_0 [-]", 4.0,
+                                 check=positive)
+    compressive_failure: str = spec(
+        "compressive bond failure rule: 'total_stretch' breaks a bond when its total stretch "
+        "reaches s_c (the paper's literal reading), 'never' keeps compressed bonds",
+        "total_stretch", choices=("total_stretch", "never"))
+
+    def validate(self, path):
+        if abs(self.poisson_ratio - 0.25) > 1e-12:
+            raise ConfigError(f"{path}.poisson_ratio",
+                              f"bond-based peridynamics in 3D has nu = 1/4 only, got {self.poisson_ratio}")
+        if self.compressive_strength_Pa is not None and self.tensile_strength_Pa is not None:
+            raise ConfigError(f"{path}.tensile_strength_Pa",
+                              "give either compressive_strength_Pa or tensile_strength_Pa, not both")
+
+    @property
+    def bulk_modulus_Pa(self) -> float:
+        """K = E / (3 (1 - 2 nu)) [Pa]; 2E/3 at nu = 1/4."""
+        return self.youngs_modulus_Pa / (3.0 * (1.0 - 2.0 * self.poisson_ratio))
+
+    @property
+    def damage(self) -> bool:
+        return self.compressive_strength_Pa is not None or self.tensile_strength_Pa is not None
+
+    @property
+    def plastic(self) -> bool:
+        return self.yield_strength_Pa is not None
+
+    @property
+    def critical_stretch(self) -> tuple[float, float]:
+        """(s_0 > 0, s_c < 0) [-]; s_c = -inf when compressive failure is off."""
+        if self.tensile_strength_Pa is not None:
+            s0 = self.tensile_strength_Pa / self.youngs_modulus_Pa
+        elif self.compressive_strength_Pa is not None:
+            s0 = self.compressive_strength_Pa / self.youngs_modulus_Pa / self.strength_ratio
+        else:
+            return math.inf, -math.inf
+        sc = -self.strength_ratio * s0 if self.compressive_failure == "total_stretch" else -math.inf
+        return s0, sc
+
+    @property
+    def yield_stretch(self) -> float:
+        """s_Y = sigma_s / (3K) [-] (Eq 11); inf for an elastic material."""
+        if self.yield_strength_Pa is None:
+            return math.inf
+        return self.yield_strength_Pa / (3.0 * self.bulk_modulus_Pa)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Body:
+    size_m: Vec3 | None = spec("box edge lengths (x, y, z) [m]", None, check=all_positive)
+    points: tuple[int, int, int] | None = spec("lattice points along x, y, z [-]", None,
+                                               check=all_positive)
+    spacing_m: float | None = spec("lattice spacing dx [m]", None, check=positive)
+    origin_m: Vec3 = spec("corner of the box with the smallest coordinates [m]", (0.0, 0.0, 0.0))
+    horizon_ratio: float = spec("horizon over spacing m = delta/dx [-]", 3.0, check=in_range(1.0, 20.0))
+    micromodulus: str = spec("micromodulus profile: 'parabolic' (Eq 4) or 'constant' (Eq 3)",
+                             "parabolic", choices=("parabolic", "constant"))
+
+    def validate(self, path):
+        given = [x is not None for x in (self.size_m, self.points, self.spacing_m)]
+        if sum(given) != 2:
+            raise ConfigError(f"{path}.size_m", "give exactly two of size_m, points and spacing_m")
+        if self.size_m is not None and self.points is not None:
+            dxs = [s / n for s, n in zip(self.size_m, self.points)]
+            if max(dxs) - min(dxs) > 1e-6 * max(dxs):
+                raise ConfigError(f"{path}.points",
+                                  f"size_m / points must give one cubic spacing, got {dxs}")
+        if self.spacing_m is not None and self.size_m is not None:
+            n = [s / self.spacing_m for s in self.size_m]
+            if any(abs(x - round(x)) > 1e-6 * x or round(x) < 1 for x in n):
+                raise ConfigError(f"{path}.size_m", f"size_m / spacing_m must be whole numbers, got {n}")
+
+    @property
+    def dx(self) -> float:
+        if self.spacing_m is not None:
+            return self.spacing_m
+        return self.size_m[0] / self.points[0]
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        if self.points is not None:
+            return self.points
+        return tuple(int(round(s / self.spacing_m)) for s in self.size_m)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Boundary:
+    fixed_faces: tuple[str, ...] = spec(
+        f"faces of the box whose points are held fixed, from {', '.join(FACES)}", ())
+    fixed_layers: int = spec("how many lattice layers at each fixed face are held [-]", 3,
+                             check=positive)
+
+    def validate(self, path):
+        for face in self.fixed_faces:
+            if face not in FACES:
+                raise ConfigError(f"{path}.fixed_faces", f"unknown face {face!r}; use {', '.join(FACES)}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class Oscillator:
+    mass_kg: float = spec("structure mass M [kg] (Eq 17)", check=positive)
+    stiffness_N_m: float = spec("structural stiffness K [N/m] (Eq 17)", check=positive)
+    damping_ratio: float = spec("damping ratio zeta [-], C = 2 zeta sqrt(K M)", 0.0,
+                                check=in_range(0.0, 1.0))
+    direction: Vec3 | None = spec(
+        "direction of the oscillator's displacement u; default: the ice drift, opposite to the "
+        "cylinder's motion", None, check=nonzero_vector)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Cylinder:
+    diameter_m: float = spec("cylinder diameter D [m]", check=positive)
+    axis: Vec3 = spec("direction of the cylinder axis [-]", (0.0, 0.0, 1.0), check=nonzero_vector)
+    center_m: Vec3 = spec("a point on the axis at t = 0 [m]")
+    standoff_m: float | None = spec(
+        "if given, slide the cylinder along its motion direction so that its surface starts "
+        "this far from the nearest point [m]", None, check=non_negative)
+    speed_m_s: float = spec("prescribed speed of the cylinder relative to the body, e.g. ice drift v0 [m/s]",
+                            0.0, check=non_negative)
+    direction: Vec3 | None = spec("direction of the prescribed motion [-]", None, check=nonzero_vector)
+    sdof: Oscillator | None = spec("single-degree-of-freedom oscillator; omit for a rigidly driven cylinder",
+                                   None)
+
+    def validate(self, path):
+        if self.direction is None and (self.speed_m_s > 0 or self.standoff_m is not None):
+            raise ConfigError(f"{path}.direction", "is required when speed_m_s > 0 or standoff_m is set")
+        if self.sdof is not None and self.sdof.direction is None and self.direction is None:
+            raise ConfigError(f"{path}.sdof.direction", "is required when the cylinder has no motion direction")
+
+    @property
+    def radius_m(self) -> float:
+        return 0.5 * self.diameter_m
+
+
+@dataclass(frozen=True, kw_only=True)
+class Time:
+    dt_s: float = spec("time step [s]", check=positive)
+    duration_s: float = spec("simulated duration [s]", check=positive)
+    allow_unstable_dt: bool = spec("run even if dt_s is above the sharp stability limit", False)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Numerics:
+    precision: str = spec("floating point precision of the particle arrays", "float32",
+                          choices=("float32", "float64"))
+    power_iterations: int = spec("matrix-free power iterations for the sharp stable time step", 60,
+                                 check=positive)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Output:
+    series_every_steps: int = spec("record the time series every this many steps [-]", 1, check=positive)
+    flush_interval_s: float = spec("simulated time between flushes of results.h5 [s]", 0.1, check=positive)
+    snapshot_interval_s: float = spec("simulated time between VTK snapshots [s]; 0 for none", 0.5,
+                                      check=non_negative)
+    structure: str | None = spec("name of the cylinder whose load and motion go to /structure; "
+                                 "default: the one with an oscillator, else the first", None)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Scenario:
+    scenario: ScenarioInfo = spec("what the scenario is")
+    material: Material = spec("material law")
+    body: Body = spec("the discretised body (a box of lattice points)")
+    time: Time = spec("time stepping")
+    boundary: Boundary = spec("boundary sets", Boundary())
+    cylinders: dict[str, Cylinder] = spec("rigid cylinders in contact with the body, by name", {})
+    numerics: Numerics = spec("numerical options", Numerics())
+    output: Output = spec("what is written and how often", Output())
+
+    def validate(self, path):
+        if self.output.structure is not None and self.output.structure not in self.cylinders:
+            raise ConfigError("output.structure", f"no cylinder named {self.output.structure!r}")
+        if sum(c.sdof is not None for c in self.cylinders.values()) > 1:
+            raise ConfigError("cylinders", "at most one cylinder may carry an sdof oscillator")
+        if self.time.dt_s > self.time.duration_s:
+            raise ConfigError("time.dt_s", "is longer than time.duration_s")
+
+    @property
+    def structure_name(self) -> str | None:
+        if self.output.structure is not None:
+            return self.output.structure
+        for name, cyl in self.cylinders.items():
+            if cyl.sdof is not None:
+                return name
+        return next(iter(self.cylinders), None)
+
+
+@dataclass(frozen=True, kw_only=True)
+class LoadedScenario:
+    """A parsed scenario with the exact TOML text it came from (stored with every run)."""
+
+    config: Scenario
+    text: str
+    source: str
+
+
+def builtin_names() -> list[str]:
+    files = resources.files("warp_pd.scenarios")
+    return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".toml"))
+
+
+def builtin_text(name: str) -> str:
+    return resources.files("warp_pd.scenarios").joinpath(f"{name}.toml").read_text()
+
+
+def parse_override(item: str) -> tuple[list[str], object]:
+    """`section.key=value`, the value read as TOML (a bare word is taken as a string)."""
+    if "=" not in item:
+        raise ConfigError(item, "an override must look like section.key=value")
+    key, raw = item.split("=", 1)
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return key.strip().split("."), value
+
+
+def apply_overrides(table: dict, overrides: list[str]) -> dict:
+    for item in overrides:
+        keys, value = parse_override(item)
+        node = table
+        for k in keys[:-1]:
+            node = node.setdefault(k, {})
+            if not isinstance(node, dict):
+                raise ConfigError(".".join(keys), f"`{k}` is not a table")
+        node[keys[-1]] = value
+    return table
+
+
+def overrides_text(overrides: list[str]) -> str:
+    """The overrides as TOML comments, appended to the stored scenario text."""
+    if not overrides:
+        return ""
+    return "\n# command-line overrides:\n" + "".join(f"# --set {o}\n" for o in overrides)
+
+
+def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> LoadedScenario:
+    """Read a built-in scenario by name or a TOML file by path, apply `--set` overrides, validate."""
+    overrides = overrides or []
+    path = Path(name_or_path)
+    if path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise ConfigError("scenario", f"file not found: {name_or_path}")
+        text, source = path.read_text(), str(path.resolve())
+    elif name_or_path in builtin_names():
+        text, source = builtin_text(name_or_path), f"builtin:{name_or_path}"
+    else:
+        raise ConfigError("scenario", f"no built-in scenario or file named {name_or_path!r} "
+                          f"(built-ins: {', '.join(builtin_names())})")
+    try:
+        table = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError("scenario", f"{source} is not valid TOML: {e}") from None
+    table = apply_overrides(table, overrides)
+    config = parse(Scenario, table)
+    return LoadedScenario(config=config, text=text + overrides_text(overrides), source=source)
+
+
+def replace(config: Scenario, **sections) -> Scenario:
+    """A copy of `config` with whole sections replaced (used by tests and studies)."""
+    return dataclasses.replace(config, **sections)

@@ -1,0 +1,21 @@
+"""Errors that the command line reports as one short paragraph, without a traceback."""
+
+
+class WarpPdError(Exception):
+    """Base class: a problem the user can fix (bad input, unstable settings, missing file)."""
+
+
+class ConfigError(WarpPdError):
+    """A scenario field is missing, unknown, of the wrong type or out of range."""
+
+    def __init__(self, field: str, message: str):
+        self.field = field
+        super().__init__(f"scenario field `{field}`: {message}")
+
+
+class StabilityError(WarpPdError):
+    """The time step is above a stability limit of the model."""
+
+
+class InstabilityDetected(WarpPdError):
+    """The run produced non-finite values."""

@@ -1,0 +1,84 @@
+"""Host-side geometry: the lattice, boundary sets and the cylinders' starting positions."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .config import Body, Boundary, Cylinder
+from .errors import ConfigError
+
+
+def lattice_points(body: Body) -> np.ndarray:
+    """Cell-centred simple cubic lattice filling the box: (N, 3) float64 [m], x fastest."""
+    nx, ny, nz = body.shape
+    dx = body.dx
+    ix, iy, iz = np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij")
+    idx = np.stack([ix.ravel(order="F"), iy.ravel(order="F"), iz.ravel(order="F")], axis=1)
+    return np.asarray(body.origin_m) + (idx + 0.5) * dx
+
+
+def fixed_mask(points: np.ndarray, body: Body, boundary: Boundary) -> np.ndarray:
+    """True for points within `fixed_layers` lattice layers of a fixed face."""
+    lo = np.asarray(body.origin_m)
+    hi = lo + np.asarray(body.shape) * body.dx
+    depth = boundary.fixed_layers * body.dx
+    mask = np.zeros(len(points), dtype=bool)
+    for face in boundary.fixed_faces:
+        axis = "xyz".index(face[0])
+        if face[1] == "-":
+            mask |= points[:, axis] < lo[axis] + depth
+        else:
+            mask |= points[:, axis] > hi[axis] - depth
+    return mask
+
+
+def unit(v) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    return v / np.linalg.norm(v)
+
+
+def clearance(points: np.ndarray, center, axis, radius: float) -> float:
+    """Smallest distance from a point to the cylinder's surface [m] (negative: inside)."""
+    a = unit(axis)
+    rel = points - np.asarray(center)
+    radial = rel - np.outer(rel @ a, a)
+    return float(np.sqrt((radial**2).sum(axis=1)).min() - radius)
+
+
+def start_center(points: np.ndarray, name: str, cyl: Cylinder) -> np.ndarray:
+    """The cylinder's axis point at t = 0, after applying `standoff_m` [m].
+
+    With a standoff, the cylinder slides along its motion direction until its surface is that
+    far from the nearest point (bisection on the clearance, which grows monotonically as the
+    cylinder backs away). Raises if the cylinder starts inside the body.
+    """
+    center = np.asarray(cyl.center_m, dtype=float)
+    path = f"cylinders.{name}"
+    if cyl.standoff_m is not None:
+        d = unit(cyl.direction)
+        target = cyl.standoff_m
+
+        def gap(s):
+            return clearance(points, center + s * d, cyl.axis, cyl.radius_m) - target
+
+        lo, hi = -1.0, 1.0
+        span = float(np.ptp(points, axis=0).max()) + cyl.diameter_m + 1.0
+        while gap(lo) < 0 and -lo < 1e3 * span:
+            lo *= 2.0
+        while gap(hi) > 0 and hi < 1e3 * span:
+            hi *= 2.0
+        if gap(lo) < 0 or gap(hi) > 0:
+            raise ConfigError(f"{path}.standoff_m", "the cylinder never reaches that standoff along its direction")
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            if gap(mid) > 0:
+                lo = mid
+            else:
+                hi = mid
+        center = center + lo * d
+    gap0 = clearance(points, center, cyl.axis, cyl.radius_m)
+    if gap0 < 0:
+        raise ConfigError(f"{path}.center_m",
+                          f"the cylinder starts inside the body (the nearest point is {-gap0:.4g} m inside "
+                          "its surface); move it out or set standoff_m")
+    return center

@@ -1,0 +1,164 @@
+"""The static, device-resident Model: reference lattice, bonds, material constants, masks and
+rigid bodies. Built once by `build_model(config, device)`; never changed by a step."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from .config import Scenario
+from .geometry import fixed_mask, lattice_points, start_center, unit
+from .kernels.neighbors import build_bond_list
+from .kernels.types import SCALARS, vec3_of
+
+# Bonds join points with |xi| <= delta (1 + BOND_TOLERANCE): lattice distances that equal the
+# horizon in exact arithmetic stay bonds whatever the rounding.
+BOND_TOLERANCE = 1e-9
+
+
+@dataclass
+class Bodies:
+    """Rigid cylinders (device arrays, float64) and the one SDOF oscillator, if any."""
+
+    names: list[str]
+    center0: wp.array  # axis point at t = 0 [m]
+    velocity: wp.array  # prescribed velocity [m/s]
+    axis: wp.array  # unit axis [-]
+    radius: wp.array  # [m]
+    load_direction: wp.array  # unit direction of the reported load and of the SDOF motion [-]
+    radius_m: list[float]
+    axis_host: np.ndarray
+    load_direction_host: np.ndarray
+    sdof_body: int = -1
+    mass_kg: float = 1.0
+    stiffness_N_m: float = 0.0
+    damping_N_s_m: float = 0.0
+
+    @property
+    def count(self) -> int:
+        return len(self.names)
+
+
+@dataclass
+class Model:
+    config: Scenario
+    device: str
+    scalar: type
+    n_points: int
+    dx_m: float
+    horizon_m: float
+    volume_m3: float
+    density_kg_m3: float
+    point_mass_kg: float
+    x0: wp.array  # reference positions [m]
+    x0_host: np.ndarray  # float64 copy [m]
+    bond_partner: wp.array  # int32, slot k of point i at k * n_points + i
+    bond_count: wp.array  # int32 per point
+    max_bonds: int
+    n_bonds: int  # directed bonds (each bond counted from both ends)
+    c0: float  # micromodulus scale [N/m^6]
+    inv_delta2: float  # 1/delta^2 [1/m^2]
+    parabolic: bool
+    plastic: bool
+    damage: bool
+    compressive_failure: bool
+    s0: float
+    sc: float
+    s_yield: float
+    bc_index: wp.array | None  # int32 per point: -1 free, else its boundary set
+    bc_velocity: wp.array | None  # prescribed velocity per boundary set [m/s]
+    held_host: np.ndarray  # bool per point, in a boundary set
+    bodies: Bodies
+    dt_s: float
+    series_every_steps: int
+    neighbor_build_s: float
+
+    @property
+    def vec3(self):
+        return vec3_of(self.scalar)
+
+
+def micromodulus_scale(config: Scenario) -> float:
+    """c (Eq 3) or the parabolic profile's peak c(0) (Eq 4) [N/m^6].
+
+    Both give the classical strain energy density (9/2) K s^2 of a bulk point under an
+    isotropic stretch s: constant c = 18 K/(pi delta^4); parabolic 54 K/(pi delta^4)
+    = 36 E/(pi delta^4) at nu = 1/4.
+    """
+    K = config.material.bulk_modulus_Pa
+    delta = config.body.horizon_ratio * config.body.dx
+    if config.body.micromodulus == "constant":
+        return 18.0 * K / (math.pi * delta**4)
+    return 54.0 * K / (math.pi * delta**4)
+
+
+def _bodies(config: Scenario, points: np.ndarray, device: str) -> Bodies:
+    names, c0, vel, axes, radii, load = [], [], [], [], [], []
+    sdof_body, mass, stiff, damp = -1, 1.0, 0.0, 0.0
+    for i, (name, cyl) in enumerate(config.cylinders.items()):
+        names.append(name)
+        c0.append(start_center(points, name, cyl))
+        motion = unit(cyl.direction) if cyl.direction is not None else np.zeros(3)
+        vel.append(cyl.speed_m_s * motion)
+        axes.append(unit(cyl.axis))
+        radii.append(cyl.radius_m)
+        # Load (and oscillator motion) along the drift: opposite to the cylinder's motion.
+        drift = -motion
+        if cyl.sdof is not None:
+            if cyl.sdof.direction is not None:
+                drift = unit(cyl.sdof.direction)
+            sdof_body, mass, stiff = i, cyl.sdof.mass_kg, cyl.sdof.stiffness_N_m
+            damp = 2.0 * cyl.sdof.damping_ratio * math.sqrt(stiff * mass)
+        load.append(drift)
+
+    def arr(rows, dtype=wp.vec3d):
+        return wp.array(np.asarray(rows, dtype=np.float64).reshape(-1, 3) if dtype is wp.vec3d
+                        else np.asarray(rows, dtype=np.float64), dtype=dtype, device=device)
+
+    return Bodies(names=names, center0=arr(c0), velocity=arr(vel), axis=arr(axes),
+                  radius=arr(radii, wp.float64), load_direction=arr(load), radius_m=radii,
+                  axis_host=np.asarray(axes).reshape(-1, 3), load_direction_host=np.asarray(load).reshape(-1, 3),
+                  sdof_body=sdof_body, mass_kg=mass, stiffness_N_m=stiff, damping_N_s_m=damp)
+
+
+def build_model(config: Scenario, device: str) -> Model:
+    """Lay out the lattice, find the bonds and upload everything the kernels need."""
+    scalar = SCALARS[config.numerics.precision]
+    body, mat = config.body, config.material
+    points = lattice_points(body)
+    n = len(points)
+    dx = body.dx
+    delta = body.horizon_ratio * dx
+
+    t0 = time.perf_counter()
+    partner, count, max_bonds = build_bond_list(points, delta * (1.0 + BOND_TOLERANCE), device)
+    n_bonds = int(count.numpy().sum())
+    neighbor_s = time.perf_counter() - t0
+
+    held = fixed_mask(points, body, config.boundary)
+    if held.any():
+        bc_index = wp.array(np.where(held, 0, -1).astype(np.int32), dtype=wp.int32, device=device)
+        bc_velocity = wp.zeros(1, dtype=vec3_of(scalar), device=device)
+    else:
+        bc_index = bc_velocity = None
+
+    s0, sc = mat.critical_stretch
+    volume = dx**3
+    x0_np = points.astype(np.float32 if scalar is wp.float32 else np.float64)
+    return Model(
+        config=config, device=str(wp.get_device(device)), scalar=scalar, n_points=n, dx_m=dx,
+        horizon_m=delta, volume_m3=volume, density_kg_m3=mat.density_kg_m3,
+        point_mass_kg=mat.density_kg_m3 * volume,
+        x0=wp.array(x0_np, dtype=vec3_of(scalar), device=device), x0_host=points,
+        bond_partner=partner, bond_count=count, max_bonds=max_bonds, n_bonds=n_bonds,
+        c0=micromodulus_scale(config), inv_delta2=1.0 / delta**2,
+        parabolic=body.micromodulus == "parabolic", plastic=mat.plastic, damage=mat.damage,
+        compressive_failure=mat.damage and math.isfinite(sc), s0=s0, sc=sc, s_yield=mat.yield_stretch,
+        bc_index=bc_index, bc_velocity=bc_velocity, held_host=held,
+        bodies=_bodies(config, points, device), dt_s=config.time.dt_s,
+        series_every_steps=config.output.series_every_steps, neighbor_build_s=neighbor_s,
+    )

@@ -1,0 +1,97 @@
+"""Stable time steps of a built model: Eq 20's conservative bound, the sharp central-difference
+limit 2/omega_max from matrix-free power iteration, and the SDOF oscillator's own limit."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from .errors import StabilityError
+from .kernels.stiffness import apply_stiffness, eq20_time_steps, normalise, rayleigh_terms
+from .model import Model
+
+
+@dataclass(frozen=True)
+class StableSteps:
+    eq20_s: float  # min over points of sqrt(2 rho / sum_j C_ij V_j) [s]
+    sharp_s: float  # 2 / omega_max of the lattice [s]
+    omega_max_rad_s: float
+    power_iterations: int
+    power_change: float  # relative change of omega_max^2 in the last iteration [-]
+    sdof_s: float  # 2 / sqrt(K/M) of the oscillator, inf without one [s]
+
+    @property
+    def limit_s(self) -> float:
+        return min(self.sharp_s, self.sdof_s)
+
+
+def eq20_bound(model: Model) -> float:
+    out = wp.zeros(model.n_points, dtype=wp.float64, device=model.device)
+    eq20_time_steps(model, out)
+    return float(out.numpy().min()) if model.n_points else math.inf
+
+
+def largest_eigenvalue(model: Model, iterations: int, seed: int = 0) -> tuple[float, float, int]:
+    """(omega_max^2 [1/s^2], last relative change, iterations) by power iteration.
+
+    Starts from the lattice's checkerboard mode (neighbours in antiphase), the shape of the
+    highest-frequency mode, plus noise, so a few dozen iterations converge. The Rayleigh
+    quotient approaches omega_max^2 from below.
+    """
+    d = model.device
+    held = model.held_host
+    idx = np.rint((model.x0_host - model.x0_host.min(axis=0)) / model.dx_m).astype(np.int64)
+    sign = np.where(idx.sum(axis=1) % 2 == 0, 1.0, -1.0)
+    rng = np.random.default_rng(seed)
+    w0 = sign[:, None] * np.array([1.0, 0.8, 0.6]) + 0.05 * rng.standard_normal((model.n_points, 3))
+    w0[held] = 0.0
+    w0 /= np.linalg.norm(w0)
+    w = wp.array(w0, dtype=wp.vec3d, device=d)
+    aw = wp.zeros_like(w)
+    held_dev = wp.array(held.astype(np.int32), dtype=wp.int32, device=d)
+    terms = wp.zeros(2, dtype=wp.float64, device=d)
+    lam, change, it = 0.0, math.inf, 0
+    for it in range(1, iterations + 1):
+        apply_stiffness(model, held_dev, w, aw)
+        rayleigh_terms(model, w, aw, terms)
+        wa, aa = terms.numpy()
+        new = float(wa)  # w is unit length: w.Aw is the Rayleigh quotient
+        change = abs(new - lam) / max(abs(new), 1e-300)
+        lam = new
+        if aa <= 0.0:
+            break
+        normalise(model, aw, 1.0 / math.sqrt(aa), w)
+        if change < 1e-6:
+            break
+    return lam, change, it
+
+
+def stable_steps(model: Model) -> StableSteps:
+    lam, change, it = largest_eigenvalue(model, model.config.numerics.power_iterations)
+    omega = math.sqrt(lam) if lam > 0 else 0.0
+    b = model.bodies
+    sdof = 2.0 / math.sqrt(b.stiffness_N_m / b.mass_kg) if b.sdof_body >= 0 else math.inf
+    return StableSteps(eq20_s=eq20_bound(model), sharp_s=2.0 / omega if omega > 0 else math.inf,
+                       omega_max_rad_s=omega, power_iterations=it, power_change=change, sdof_s=sdof)
+
+
+def check_time_step(dt: float, steps: StableSteps, allow_unstable: bool) -> list[str]:
+    """Raise StabilityError above a sharp limit (unless allowed); return warnings."""
+    warnings = []
+    if dt > steps.sdof_s:
+        raise StabilityError(
+            f"time.dt_s = {dt:.4g} s is above the structure oscillator's central-difference limit "
+            f"2/omega = {steps.sdof_s:.4g} s (omega = sqrt(K/M)); reduce dt_s or stiffen the mass ratio")
+    if dt > steps.sharp_s:
+        msg = (f"time.dt_s = {dt:.4g} s is above the sharp stable limit 2/omega_max = {steps.sharp_s:.4g} s "
+               f"of this lattice (Eq 20's conservative bound is {steps.eq20_s:.4g} s)")
+        if not allow_unstable:
+            raise StabilityError(msg + "; reduce dt_s, or set time.allow_unstable_dt = true to run anyway")
+        warnings.append(msg + "; running anyway because time.allow_unstable_dt is set")
+    elif dt > steps.eq20_s:
+        warnings.append(f"time.dt_s = {dt:.4g} s is above Eq 20's conservative bound {steps.eq20_s:.4g} s but "
+                        f"below the sharp limit {steps.sharp_s:.4g} s ({dt / steps.sharp_s:.0%} of it)")
+    return warnings

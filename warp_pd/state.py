@@ -1,0 +1,77 @@
+"""The State: everything that changes during a run, on the device.
+
+A checkpoint is a dump of `State.arrays()`; nothing time-varying lives anywhere else.
+Arrays a scene does not need (plastic stretch without plasticity, bond flags without damage)
+are not allocated.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+import warp as wp
+
+from .kernels.structure import HISTORY_FIXED_COLUMNS
+from .model import Model
+
+
+@dataclass
+class State:
+    u: wp.array  # displacement at the current time level [m]
+    v: wp.array  # velocity at the previous half step [m/s]
+    acc: wp.array  # acceleration of the last force evaluation [m/s^2]
+    bond_alive: wp.array | None  # uint8 per bond slot, 1 while intact
+    plastic_stretch: wp.array | None  # s_p per bond slot [-]
+    broken_count: wp.array | None  # broken bonds per point [-]
+    broken_total: wp.array  # int32[1], directed bonds broken so far
+    damage_sum: wp.array  # float64[1], sum over points of the damage index (Eq 9)
+    step: wp.array  # int32[1], steps taken
+    nonfinite: wp.array  # int32[1], set when a displacement became NaN or inf
+    sdof_state: wp.array  # float64[2], oscillator u(n-1), u(n) [m]
+    body_center: wp.array  # vec3d per cylinder, axis point at the current time level [m]
+    body_force: wp.array  # vec3d per cylinder, contact force of the last relocation [N]
+    contacts: wp.array  # int32 per cylinder, points relocated in the last step
+    history: wp.array  # float64 ring of time-series rows (see kernels/structure.py)
+
+    def arrays(self) -> dict[str, wp.array]:
+        return {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}
+
+    def clone(self) -> "State":
+        return State(**{f.name: (None if getattr(self, f.name) is None else wp.clone(getattr(self, f.name)))
+                        for f in fields(self)})
+
+    def assign(self, other: "State") -> None:
+        """Copy `other`'s values into this state's arrays (keeps the arrays, so graphs stay valid)."""
+        for name, arr in self.arrays().items():
+            wp.copy(arr, getattr(other, name))
+
+
+def history_columns(model: Model) -> int:
+    return HISTORY_FIXED_COLUMNS + 2 * model.bodies.count
+
+
+def new_state(model: Model, history_rows: int) -> State:
+    """The initial state: at rest, undeformed, every bond intact."""
+    d = model.device
+    vec3 = model.vec3
+    n, slots = model.n_points, max(model.max_bonds * model.n_points, 1)
+    nb = max(model.bodies.count, 1)
+    center = model.bodies.center0.numpy() if model.bodies.count else np.zeros((1, 3))
+    return State(
+        u=wp.zeros(n, dtype=vec3, device=d),
+        v=wp.zeros(n, dtype=vec3, device=d),
+        acc=wp.zeros(n, dtype=vec3, device=d),
+        bond_alive=wp.ones(slots, dtype=wp.uint8, device=d) if model.damage else None,
+        plastic_stretch=wp.zeros(slots, dtype=model.scalar, device=d) if model.plastic else None,
+        broken_count=wp.zeros(n, dtype=wp.int32, device=d) if model.damage else None,
+        broken_total=wp.zeros(1, dtype=wp.int32, device=d),
+        damage_sum=wp.zeros(1, dtype=wp.float64, device=d),
+        step=wp.zeros(1, dtype=wp.int32, device=d),
+        nonfinite=wp.zeros(1, dtype=wp.int32, device=d),
+        sdof_state=wp.zeros(2, dtype=wp.float64, device=d),
+        body_center=wp.array(center, dtype=wp.vec3d, device=d),
+        body_force=wp.zeros(nb, dtype=wp.vec3d, device=d),
+        contacts=wp.zeros(nb, dtype=wp.int32, device=d),
+        history=wp.zeros((max(history_rows, 1), history_columns(model)), dtype=wp.float64, device=d),
+    )
