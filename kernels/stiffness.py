@@ -88,9 +88,22 @@ def dot_products(a: wp.array(dtype=wp.vec3d), b: wp.array(dtype=wp.vec3d), out: 
 
 
 @wp.kernel(enable_backward=False)
-def scale_into(src: wp.array(dtype=wp.vec3d), factor: wp.float64, dst: wp.array(dtype=wp.vec3d)):
+def lanczos_update(z: wp.array(dtype=wp.vec3d), q: wp.array(dtype=wp.vec3d), q_prev: wp.array(dtype=wp.vec3d),
+                   alpha: wp.float64, beta: wp.float64, out: wp.array(dtype=wp.float64)):
+    """z <- z - alpha q - beta q_prev; out[0] += z.z."""
     i = wp.tid()
-    dst[i] = src[i] * factor
+    r = z[i] - alpha * q[i] - beta * q_prev[i]
+    z[i] = r
+    wp.atomic_add(out, 0, wp.dot(r, r))
+
+
+@wp.kernel(enable_backward=False)
+def shift_basis(z: wp.array(dtype=wp.vec3d), inv_beta: wp.float64, q: wp.array(dtype=wp.vec3d),
+                q_prev: wp.array(dtype=wp.vec3d)):
+    """q_prev <- q; q <- z / beta."""
+    i = wp.tid()
+    q_prev[i] = q[i]
+    q[i] = z[i] * inv_beta
 
 
 def _common(model):
@@ -120,5 +133,13 @@ def rayleigh_terms(model, w, aw, out):
     wp.launch(dot_products, dim=model.n_points, inputs=[w, aw], outputs=[out], device=model.device)
 
 
-def normalise(model, src, factor, dst):
-    wp.launch(scale_into, dim=model.n_points, inputs=[src, float(factor)], outputs=[dst], device=model.device)
+def lanczos_step(model, z, q, q_prev, alpha, beta, out):
+    """Orthogonalise z = A q against q and q_prev; out[0] <- |z|^2."""
+    out.zero_()
+    wp.launch(lanczos_update, dim=model.n_points, inputs=[z, q, q_prev, float(alpha), float(beta)],
+              outputs=[out], device=model.device)
+
+
+def next_basis_vector(model, z, beta, q, q_prev):
+    wp.launch(shift_basis, dim=model.n_points, inputs=[z, 1.0 / float(beta)], outputs=[q, q_prev],
+              device=model.device)

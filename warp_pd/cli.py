@@ -1,2 +1,89 @@
+"""The `warp-pd` command line."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import List, Optional
+
+import typer
+
+from .errors import WarpPdError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Bond-based peridynamics of sea ice against offshore structures (NVIDIA Warp).")
+
+
+def _fail(err: Exception) -> None:
+    typer.echo(f"error: {err}", err=True)
+    raise typer.Exit(code=2)
+
+
+@app.command()
+def scenario(
+    name: str = typer.Argument(..., help="built-in scenario name or path to a TOML file"),
+    device: str = typer.Option("cpu", help="cpu, cuda or cuda:N"),
+    out: Optional[Path] = typer.Option(None, help="output directory (default runs/<scenario>-<timestamp>)"),
+    duration: Optional[float] = typer.Option(None, help="simulated duration [s], overrides time.duration_s"),
+    set_: List[str] = typer.Option([], "--set", help="override a field: section.key=value (TOML value)"),
+    quiet: bool = typer.Option(False, help="no progress bar or report"),
+    dry_run: bool = typer.Option(False, help="build, check and estimate the cost, then stop"),
+):
+    """Run a scenario and write results.h5, VTK snapshots and summary.json."""
+    from .config import load_scenario
+    from .runner import RunOptions, run_scenario, with_duration
+
+    try:
+        loaded = with_duration(load_scenario(name, list(set_)), duration)
+        run_scenario(loaded, RunOptions(device=device, out_dir=out, quiet=quiet, dry_run=dry_run))
+    except WarpPdError as err:
+        _fail(err)
+    except KeyboardInterrupt:
+        typer.echo("interrupted: results.h5 holds the steps up to the last flush; no summary was written",
+                   err=True)
+        raise typer.Exit(code=130)
+
+
+@app.command()
+def scenarios():
+    """List the built-in scenarios."""
+    import tomllib
+
+    from .config import builtin_names, builtin_text
+
+    for name in builtin_names():
+        desc = tomllib.loads(builtin_text(name)).get("scenario", {}).get("description", "")
+        typer.echo(f"{name:<24}{desc}")
+
+
+@app.command()
+def check(path: str = typer.Argument(..., help="built-in scenario name or path to a TOML file"),
+          set_: List[str] = typer.Option([], "--set", help="override a field: section.key=value")):
+    """Validate a scenario file without running it."""
+    from .config import load_scenario
+
+    try:
+        loaded = load_scenario(path, list(set_))
+    except WarpPdError as err:
+        _fail(err)
+    c = loaded.config
+    typer.echo(f"{loaded.source}: valid ({c.scenario.name}: {c.body.shape[0]}x{c.body.shape[1]}x{c.body.shape[2]} "
+               f"points, dx = {c.body.dx:.4g} m, {c.time.duration_s:g} s at dt = {c.time.dt_s:g} s)")
+
+
+@app.command()
+def fields():
+    """List every scenario field with its type and unit."""
+    from .config import Scenario
+    from .schema import describe
+
+    for key, tp, doc in describe(Scenario):
+        typer.echo(f"{key:<40}{tp:<26}{doc}")
+
+
 def main():
-    raise SystemExit("todo")
+    try:
+        app()
+    except WarpPdError as err:  # pragma: no cover - commands catch their own
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(2)

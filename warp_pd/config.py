@@ -92,6 +92,7 @@ class Material:
 
 @dataclass(frozen=True, kw_only=True)
 class Body:
+    name: str = spec("name of the body; its output group in results.h5 (e.g. /ice/damage_mean)", "ice")
     size_m: Vec3 | None = spec("box edge lengths (x, y, z) [m]", None, check=all_positive)
     points: tuple[int, int, int] | None = spec("lattice points along x, y, z [-]", None,
                                                check=all_positive)

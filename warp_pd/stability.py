@@ -10,7 +10,8 @@ import numpy as np
 import warp as wp
 
 from .errors import StabilityError
-from .kernels.stiffness import apply_stiffness, eq20_time_steps, normalise, rayleigh_terms
+from .kernels.stiffness import (apply_stiffness, eq20_time_steps, lanczos_step, next_basis_vector,
+                                rayleigh_terms)
 from .model import Model
 
 
@@ -19,8 +20,8 @@ class StableSteps:
     eq20_s: float  # min over points of sqrt(2 rho / sum_j C_ij V_j) [s]
     sharp_s: float  # 2 / omega_max of the lattice [s]
     omega_max_rad_s: float
-    power_iterations: int
-    power_change: float  # relative change of omega_max^2 in the last iteration [-]
+    iterations: int
+    last_change: float  # relative change of omega_max^2 in the last iteration [-]
     sdof_s: float  # 2 / sqrt(K/M) of the oscillator, inf without one [s]
 
     @property
@@ -35,11 +36,13 @@ def eq20_bound(model: Model) -> float:
 
 
 def largest_eigenvalue(model: Model, iterations: int, seed: int = 0) -> tuple[float, float, int]:
-    """(omega_max^2 [1/s^2], last relative change, iterations) by power iteration.
+    """(omega_max^2 [1/s^2], last relative change, iterations) by matrix-free Lanczos iteration.
 
-    Starts from the lattice's checkerboard mode (neighbours in antiphase), the shape of the
-    highest-frequency mode, plus noise, so a few dozen iterations converge. The Rayleigh
-    quotient approaches omega_max^2 from below.
+    Lanczos builds the Krylov space of power iteration, {w, Aw, A^2 w, ...}, and takes the
+    largest eigenvalue of its tridiagonal projection: it reaches the top of a dense spectrum
+    in tens of iterations where plain power iteration needs thousands. The start vector is the
+    lattice's checkerboard mode (neighbours in antiphase, the shape of the highest mode) plus
+    noise. The estimate approaches omega_max^2 from below.
     """
     d = model.device
     held = model.held_host
@@ -49,33 +52,38 @@ def largest_eigenvalue(model: Model, iterations: int, seed: int = 0) -> tuple[fl
     w0 = sign[:, None] * np.array([1.0, 0.8, 0.6]) + 0.05 * rng.standard_normal((model.n_points, 3))
     w0[held] = 0.0
     w0 /= np.linalg.norm(w0)
-    w = wp.array(w0, dtype=wp.vec3d, device=d)
-    aw = wp.zeros_like(w)
+    q = wp.array(w0, dtype=wp.vec3d, device=d)
+    q_prev = wp.zeros_like(q)
+    z = wp.zeros_like(q)
     held_dev = wp.array(held.astype(np.int32), dtype=wp.int32, device=d)
     terms = wp.zeros(2, dtype=wp.float64, device=d)
-    lam, change, it = 0.0, math.inf, 0
+    alphas, betas = [], []
+    lam, change, beta, it = 0.0, math.inf, 0.0, 0
     for it in range(1, iterations + 1):
-        apply_stiffness(model, held_dev, w, aw)
-        rayleigh_terms(model, w, aw, terms)
-        wa, aa = terms.numpy()
-        new = float(wa)  # w is unit length: w.Aw is the Rayleigh quotient
+        apply_stiffness(model, held_dev, q, z)
+        rayleigh_terms(model, q, z, terms)
+        alpha = float(terms.numpy()[0])
+        lanczos_step(model, z, q, q_prev, alpha, beta, terms)
+        alphas.append(alpha)
+        tri = np.diag(alphas) + np.diag(betas, 1) + np.diag(betas, -1)
+        new = float(np.linalg.eigvalsh(tri)[-1])
         change = abs(new - lam) / max(abs(new), 1e-300)
         lam = new
-        if aa <= 0.0:
+        beta = math.sqrt(max(float(terms.numpy()[0]), 0.0))
+        if change < 1e-9 or beta <= 1e-14 * abs(lam):
             break
-        normalise(model, aw, 1.0 / math.sqrt(aa), w)
-        if change < 1e-6:
-            break
+        betas.append(beta)
+        next_basis_vector(model, z, beta, q, q_prev)
     return lam, change, it
 
 
 def stable_steps(model: Model) -> StableSteps:
-    lam, change, it = largest_eigenvalue(model, model.config.numerics.power_iterations)
+    lam, change, it = largest_eigenvalue(model, model.config.numerics.stiffness_iterations)
     omega = math.sqrt(lam) if lam > 0 else 0.0
     b = model.bodies
     sdof = 2.0 / math.sqrt(b.stiffness_N_m / b.mass_kg) if b.sdof_body >= 0 else math.inf
     return StableSteps(eq20_s=eq20_bound(model), sharp_s=2.0 / omega if omega > 0 else math.inf,
-                       omega_max_rad_s=omega, power_iterations=it, power_change=change, sdof_s=sdof)
+                       omega_max_rad_s=omega, iterations=it, last_change=change, sdof_s=sdof)
 
 
 def check_time_step(dt: float, steps: StableSteps, allow_unstable: bool) -> list[str]:

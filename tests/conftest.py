@@ -1,0 +1,46 @@
+"""Shared fixtures: every device test runs on `cpu`, and on `cuda:0` where one is present."""
+
+import copy
+
+import pytest
+import warp as wp
+
+from warp_pd.config import Scenario
+from warp_pd.runner import quiet_warp
+from warp_pd.schema import parse
+
+quiet_warp()
+wp.init()
+DEVICES = ["cpu"] + (["cuda:0"] if wp.is_cuda_available() else [])
+
+
+@pytest.fixture(params=DEVICES)
+def device(request):
+    return request.param
+
+
+# A small elastic-plastic-brittle block: the base that tests modify.
+BLOCK = {
+    "scenario": {"name": "block"},
+    "material": {"density_kg_m3": 920.0, "youngs_modulus_Pa": 0.89e9, "yield_strength_Pa": 2.12e6,
+                 "compressive_strength_Pa": 3.07e6},
+    "body": {"points": [6, 5, 4], "spacing_m": 0.1, "horizon_ratio": 3.0},
+    "time": {"dt_s": 1e-5, "duration_s": 1e-3},
+    "output": {"snapshot_interval_s": 0.0},
+}
+
+
+def make_scenario(**changes) -> Scenario:
+    """BLOCK with sections updated (a value of None removes the key)."""
+    table = copy.deepcopy(BLOCK)
+    for section, values in changes.items():
+        if values is None:
+            table.pop(section, None)
+            continue
+        node = table.setdefault(section, {})
+        for k, v in values.items():
+            if v is None:
+                node.pop(k, None)
+            else:
+                node[k] = v
+    return parse(Scenario, table)

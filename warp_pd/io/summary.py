@@ -1,0 +1,73 @@
+"""Load statistics of a run and the summary table (printed and saved as summary.json)."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..reference import REFERENCES
+
+
+def load_statistics(time_s, force_N, u_m, v_m_s, a_m_s2, speed_m_s: float) -> dict:
+    """Statistics over the window from the first contact to the end of the run.
+
+    The start of the run, before the structure touches the ice, carries no load and would only
+    dilute the means; every mean is a plain average over the recorded steps of the window.
+    """
+    force = np.asarray(force_N)
+    touching = np.flatnonzero(force != 0.0)
+    start = int(touching[0]) if len(touching) else len(force)
+    window = slice(start, None)
+    has = start < len(force)
+
+    def stat(fn, values):
+        return float(fn(np.asarray(values)[window])) if has else 0.0
+
+    mean_abs_v = stat(lambda x: np.mean(np.abs(x)), v_m_s)
+    return {
+        "F_max_N": stat(np.max, force),
+        "F_mean_N": stat(np.mean, force),
+        "u_max_m": stat(np.max, u_m),
+        "u_mean_m": stat(np.mean, u_m),
+        "a_max_m_s2": stat(lambda x: np.max(np.abs(x)), a_m_s2),
+        "v_mean_abs_m_s": mean_abs_v,
+        "velocity_coefficient": mean_abs_v / speed_m_s if speed_m_s > 0 else 0.0,
+        "t_first_contact_s": float(time_s[start]) if has else None,
+        "stats_window_s": float(time_s[-1] - time_s[start]) if has else 0.0,
+    }
+
+
+def write_json_atomic(path: Path, data: dict) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n")
+    os.replace(tmp, path)
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
+
+
+def format_table(summary: dict, reference: str | None) -> str:
+    """The summary as aligned text, with the reference columns beside the load statistics."""
+    ref = REFERENCES.get(reference) if reference else None
+    lines = []
+    if ref:
+        title, columns, values = ref
+        lines.append(f"{'quantity':<22}{'warp-pd':>14}{columns[0]:>14}{columns[1]:>18}{'ours/paper':>12}")
+        for key, (paper, other) in values.items():
+            ours = summary.get(key)
+            ratio = ours / paper if ours is not None and paper else float("nan")
+            lines.append(f"{key:<22}{_fmt(ours):>14}{_fmt(paper):>14}{_fmt(other):>18}{ratio:>12.3f}")
+        lines.append(f"(reference: {title})")
+        lines.append("")
+    skip = set(ref[2]) if ref else set()
+    for key, value in summary.items():
+        if key in skip or isinstance(value, (dict, list)):
+            continue
+        lines.append(f"{key:<26}{_fmt(value)}")
+    return "\n".join(lines)
