@@ -38,15 +38,16 @@ def test_elastic_block_conserves_energy(device):
         return w.numpy().sum() * model.volume_m3
 
     v_prev = state.v.numpy().copy()  # v(-1/2) = 0
-    energies = []
+    energies, kinetic = [], []
     for _ in range(300):
         U = potential()
         step(model, state)
         v_next = state.v.numpy()
-        energies.append(0.5 * mass * (v_prev * v_next).sum() + U)
+        kinetic.append(0.5 * mass * (v_prev * v_next).sum())
+        energies.append(kinetic[-1] + U)
         v_prev = v_next.copy()
     energies = np.array(energies)
     assert energies[0] > 0
     assert np.abs(energies - energies[0]).max() / energies[0] < 1e-4
-    # the block really oscillates: kinetic energy reaches a large share of the total
-    assert 0.5 * mass * (v_prev**2).sum() > 0 or True
+    # the block really oscillates: strain energy turns largely into kinetic energy
+    assert max(kinetic) > 0.5 * energies[0]

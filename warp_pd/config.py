@@ -189,8 +189,9 @@ class Time:
 class Numerics:
     precision: str = spec("floating point precision of the particle arrays", "float32",
                           choices=("float32", "float64"))
-    power_iterations: int = spec("matrix-free power iterations for the sharp stable time step", 60,
-                                 check=positive)
+    stiffness_iterations: int = spec(
+        "most matrix-free Lanczos iterations for the sharp stable time step (stops when converged)", 80,
+        check=positive)
 
 
 @dataclass(frozen=True, kw_only=True)
