@@ -87,3 +87,6 @@ def main():
     except WarpPdError as err:  # pragma: no cover - commands catch their own
         print(f"error: {err}", file=sys.stderr)
         sys.exit(2)
+
+if __name__ == "__main__":
+    main()

@@ -172,7 +172,7 @@ class Run:
         if count <= 0:
             return
         first = ((start + every - 1) // every) % self.state.history.shape[0]
-        rows = self.state.history.numpy()[first:first + count]
+        rows = self.state.history.numpy()[first:first + count].copy()  # on the CPU numpy() is a view
         self.rows.append(rows)
         b = self.model.bodies
         nb = b.count

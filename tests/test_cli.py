@@ -1,0 +1,85 @@
+"""Bad input exits non-zero with one short message naming the field, no traceback, and no
+output directory left behind."""
+
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+GOOD = textwrap.dedent("""
+    [scenario]
+    name = "tiny"
+    [material]
+    density_kg_m3 = 920.0
+    youngs_modulus_Pa = 0.89e9
+    compressive_strength_Pa = 3.07e6
+    [body]
+    points = [6, 5, 3]
+    spacing_m = 0.1
+    [cylinders.structure]
+    diameter_m = 0.4
+    center_m = [0.85, 0.25, 0.0]
+    speed_m_s = 0.5
+    direction = [-1.0, 0.0, 0.0]
+    [time]
+    dt_s = 1.0e-5
+    duration_s = 2.0e-4
+    [output]
+    snapshot_interval_s = 0.0
+""")
+
+
+def run_cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "warp_pd.cli", *args], capture_output=True, text=True,
+                          cwd=cwd, timeout=300)
+
+
+@pytest.mark.parametrize("edit, field", [
+    (("[body]", "[body]\ncolour = 3"), "body.colour"),
+    (("youngs_modulus_Pa = 0.89e9", 'youngs_modulus_Pa = "stiff"'), "material.youngs_modulus_Pa"),
+    (("points = [6, 5, 3]", "points = [6, -5, 3]"), "body.points"),
+    (("spacing_m = 0.1", "spacing_m = 0.0"), "body.spacing_m"),
+    (("diameter_m = 0.4", "diameter_m = -0.4"), "cylinders.structure.diameter_m"),
+    (("center_m = [0.85, 0.25, 0.0]", "center_m = [0.5, 0.25, 0.0]"), "cylinders.structure.center_m"),
+    (("dt_s = 1.0e-5", "dt_s = 1.0e-3\nduration_s = 2.0e-3"), "time.dt_s"),
+    (("poisson_ratio", "poisson_ratio"), None),  # placeholder, replaced below
+])
+def test_bad_input_is_refused_cleanly(tmp_path, edit, field):
+    if field is None:
+        edit, field = ("density_kg_m3 = 920.0", "density_kg_m3 = 920.0\npoisson_ratio = 0.3"), "material.poisson_ratio"
+    text = GOOD.replace(*edit)
+    if "duration_s = 2.0e-3" in text:
+        text = text.replace("duration_s = 2.0e-4\n", "")
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    out = tmp_path / "run"
+    result = run_cli("scenario", str(path), "--out", str(out), "--quiet")
+    assert result.returncode == 2, result.stderr
+    assert field in result.stderr
+    assert "Traceback" not in result.stderr
+    # one message (Warp itself may add a line about a missing CUDA driver)
+    ours = [line for line in result.stderr.splitlines() if not line.startswith("Warp CUDA warning")]
+    assert len(ours) == 1 and ours[0].startswith("error: ")
+    assert not out.exists()
+
+
+def test_missing_file_is_refused(tmp_path):
+    out = tmp_path / "run"
+    result = run_cli("scenario", str(tmp_path / "nowhere.toml"), "--out", str(out))
+    assert result.returncode == 2 and "file not found" in result.stderr and "Traceback" not in result.stderr
+    assert not out.exists()
+
+
+def test_check_validates_without_running(tmp_path):
+    path = tmp_path / "good.toml"
+    path.write_text(GOOD)
+    result = run_cli("check", str(path))
+    assert result.returncode == 0 and "valid" in result.stdout
+    bad = run_cli("check", str(path), "--set", "time.dt_s=-1")
+    assert bad.returncode == 2 and "time.dt_s" in bad.stderr
+
+
+def test_scenarios_lists_builtins():
+    result = run_cli("scenarios")
+    assert result.returncode == 0 and "ice_column" in result.stdout

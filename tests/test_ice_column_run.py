@@ -1,0 +1,72 @@
+"""A short run of the paper's scenario writes every output; CPU and CUDA agree."""
+
+import json
+
+import h5py
+import numpy as np
+import pytest
+
+from warp_pd.config import load_scenario
+from warp_pd.io import vtk_writer
+from warp_pd.runner import RunOptions, run_scenario, with_duration
+
+DURATION = 0.03  # [s]: 300 steps, the cylinder meets the ice at ~0.02 s
+
+
+def short_run(device, out):
+    loaded = with_duration(load_scenario("ice_column", ["output.snapshot_interval_s=0.01",
+                                                         "output.flush_interval_s=0.005"]), DURATION)
+    return run_scenario(loaded, RunOptions(device=device, out_dir=out, quiet=True))
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    import warp as wp
+
+    devices = ["cpu"] + (["cuda:0"] if wp.is_cuda_available() else [])
+    return {d: (short_run(d, tmp_path_factory.mktemp(d.replace(":", ""))), ) for d in devices}
+
+
+def test_short_run_writes_every_output(runs, device):
+    summary = runs[device][0]
+    out = summary["run_dir"]
+    on_disk = json.loads(open(f"{out}/summary.json").read())
+    for key in ["F_max_N", "F_mean_N", "u_max_m", "u_mean_m", "a_max_m_s2", "velocity_coefficient",
+                "duration_s", "steps", "dt_s", "dt_stable_s", "dt_stable_eq20_s", "particles", "bonds",
+                "wall_s", "device"]:
+        assert key in on_disk
+    assert on_disk["steps"] == 300 and on_disk["particles"] == 24300
+    assert on_disk["F_max_N"] > 0  # the structure was hit
+    with h5py.File(f"{out}/results.h5", "r") as f:
+        t = f["time"][:]
+        assert len(t) == 300 and np.allclose(np.diff(t), 1e-4)
+        for name in ["structure/force", "structure/u", "structure/v", "structure/a", "ice/damage_mean",
+                     "ice/broken_bonds"]:
+            assert f[name].shape == (300,) and "unit" in f[name].attrs
+        assert f["structure/force"][:].max() == pytest.approx(on_disk["F_max_N"])
+        assert "[cylinders.structure]" in f.attrs["scenario_toml"]
+        assert f.attrs["dt_stable_s"] == pytest.approx(on_disk["dt_stable_s"])
+    if vtk_writer.available():
+        import pyvista
+
+        pvd = open(f"{out}/snapshots/series.pvd").read()
+        assert pvd.count("<DataSet") == 2 * 4  # ice and cylinder at t = 0, 0.01, 0.02, 0.03 s
+        cloud = pyvista.read(f"{out}/snapshots/ice_000003.vtp")
+        assert cloud.n_points == 24300
+        for field in ["displacement_m", "velocity_m_s", "damage", "broken_bonds"]:
+            assert field in cloud.point_data
+
+
+def test_cpu_and_cuda_agree(runs):
+    if "cuda:0" not in runs:
+        pytest.skip("no CUDA device")
+    cpu, gpu = runs["cpu"][0], runs["cuda:0"][0]
+    with h5py.File(f"{cpu['run_dir']}/results.h5") as a, h5py.File(f"{gpu['run_dir']}/results.h5") as b:
+        u_cpu, u_gpu = a["structure/u"][:], b["structure/u"][:]
+        f_cpu, f_gpu = a["structure/force"][:], b["structure/force"][:]
+    # Until bonds start breaking the two differ only by float32 rounding (~1e-6 relative);
+    # after, a bond that breaks a step earlier on one device moves the force locally. Over
+    # 300 steps the structure displacement (an integral of the force) stays within 1%.
+    assert np.abs(u_cpu - u_gpu).max() <= 0.01 * np.abs(u_cpu).max()
+    assert gpu["F_max_N"] == pytest.approx(cpu["F_max_N"], rel=0.02)
+    assert gpu["broken_bonds"] == pytest.approx(cpu["broken_bonds"], rel=0.02)
