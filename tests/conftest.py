@@ -1,6 +1,7 @@
 """Shared fixtures: every device test runs on `cpu`, and on `cuda:0` where one is present."""
 
 import copy
+import os
 
 import pytest
 import warp as wp
@@ -11,7 +12,11 @@ from warp_pd.schema import parse
 
 quiet_warp()
 wp.init()
+# WARP_PD_TEST_DEVICES (comma-separated) narrows the set, e.g. on a node whose Warp build has
+# no CPU compiler.
 DEVICES = ["cpu"] + (["cuda:0"] if wp.is_cuda_available() else [])
+if os.environ.get("WARP_PD_TEST_DEVICES"):
+    DEVICES = [d for d in os.environ["WARP_PD_TEST_DEVICES"].split(",") if d in DEVICES]
 
 
 @pytest.fixture(params=DEVICES)

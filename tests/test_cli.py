@@ -7,6 +7,8 @@ import textwrap
 
 import pytest
 
+from .conftest import DEVICES
+
 GOOD = textwrap.dedent("""
     [scenario]
     name = "tiny"
@@ -54,7 +56,7 @@ def test_bad_input_is_refused_cleanly(tmp_path, edit, field):
     path = tmp_path / "bad.toml"
     path.write_text(text)
     out = tmp_path / "run"
-    result = run_cli("scenario", str(path), "--out", str(out), "--quiet")
+    result = run_cli("scenario", str(path), "--out", str(out), "--quiet", "--device", DEVICES[0])
     assert result.returncode == 2, result.stderr
     assert field in result.stderr
     assert "Traceback" not in result.stderr
@@ -83,3 +85,13 @@ def test_check_validates_without_running(tmp_path):
 def test_scenarios_lists_builtins():
     result = run_cli("scenarios")
     assert result.returncode == 0 and "ice_column" in result.stdout
+
+
+def test_stored_text_reproduces_overridden_scenario():
+    from warp_pd.config import load_scenario, load_scenario_text
+
+    loaded = load_scenario("ice_column", ["cylinders.structure.diameter_m=1.6", "body.points=[90, 90, 4]",
+                                          "body.size_m=[7.8, 7.8, 0.34666666666666667]"])
+    again = load_scenario_text(loaded.text, "stored")
+    assert again.config == loaded.config
+    assert again.config.cylinders["structure"].diameter_m == 1.6 and again.config.body.shape == (90, 90, 4)

@@ -21,10 +21,9 @@ def short_run(device, out):
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    import warp as wp
+    from .conftest import DEVICES
 
-    devices = ["cpu"] + (["cuda:0"] if wp.is_cuda_available() else [])
-    return {d: (short_run(d, tmp_path_factory.mktemp(d.replace(":", ""))), ) for d in devices}
+    return {d: (short_run(d, tmp_path_factory.mktemp(d.replace(":", ""))), ) for d in DEVICES}
 
 
 def test_short_run_writes_every_output(runs, device):
@@ -58,8 +57,8 @@ def test_short_run_writes_every_output(runs, device):
 
 
 def test_cpu_and_cuda_agree(runs):
-    if "cuda:0" not in runs:
-        pytest.skip("no CUDA device")
+    if "cuda:0" not in runs or "cpu" not in runs:
+        pytest.skip("needs both the CPU and a CUDA device")
     cpu, gpu = runs["cpu"][0], runs["cuda:0"][0]
     with h5py.File(f"{cpu['run_dir']}/results.h5") as a, h5py.File(f"{gpu['run_dir']}/results.h5") as b:
         u_cpu, u_gpu = a["structure/u"][:], b["structure/u"][:]
@@ -70,3 +69,16 @@ def test_cpu_and_cuda_agree(runs):
     assert np.abs(u_cpu - u_gpu).max() <= 0.01 * np.abs(u_cpu).max()
     assert gpu["F_max_N"] == pytest.approx(cpu["F_max_N"], rel=0.02)
     assert gpu["broken_bonds"] == pytest.approx(cpu["broken_bonds"], rel=0.02)
+
+
+def test_stats_command_reproduces_the_summary(runs, device):
+    from typer.testing import CliRunner
+
+    from warp_pd.cli import app
+
+    summary = runs[device][0]
+    result = CliRunner().invoke(app, ["stats", summary["run_dir"], "--until", "0.025"])
+    assert result.exit_code == 0, result.output
+    last = result.output.strip().splitlines()[-1].strip("|").split("|")
+    assert float(last[0]) == pytest.approx(DURATION - 1e-4)
+    assert float(last[2]) == pytest.approx(summary["F_mean_N"], rel=1e-3)  # 4 significant digits

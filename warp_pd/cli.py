@@ -72,6 +72,32 @@ def check(path: str = typer.Argument(..., help="built-in scenario name or path t
 
 
 @app.command()
+def stats(run_dir: Path = typer.Argument(..., help="a run directory (holding results.h5)"),
+          until: List[float] = typer.Option([], help="also give the statistics of [first contact, T] for each T [s]")):
+    """Load statistics of a run from its results.h5, over the whole run or up to given times."""
+    from .config import load_scenario_text
+    from .io.hdf5_writer import open_results
+    from .io.summary import load_statistics
+
+    path = run_dir / "results.h5"
+    if not path.is_file():
+        _fail(WarpPdError(f"no results.h5 in {run_dir}"))
+    with open_results(path) as f:
+        t, force = f["time"][:], f["structure/force"][:]
+        u, v, a = f["structure/u"][:], f["structure/v"][:], f["structure/a"][:]
+        config = load_scenario_text(f.attrs["scenario_toml"], str(path)).config
+    name = config.structure_name
+    speed = config.cylinders[name].speed_m_s if name is not None else 0.0
+    keys = ["F_max_N", "F_mean_N", "u_max_m", "u_mean_m", "a_max_m_s2", "velocity_coefficient"]
+    typer.echo("| until [s] | " + " | ".join(keys) + " |")
+    typer.echo("|---" * (len(keys) + 1) + "|")
+    for end in sorted(until) + [float(t[-1])] if len(t) else []:
+        m = t <= end + 1e-12
+        st = load_statistics(t[m], force[m], u[m], v[m], a[m], speed)
+        typer.echo(f"| {end:g} | " + " | ".join(f"{st[k]:.4g}" for k in keys) + " |")
+
+
+@app.command()
 def fields():
     """List every scenario field with its type and unit."""
     from .config import Scenario

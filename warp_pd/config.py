@@ -235,7 +235,8 @@ class Scenario:
 
 @dataclass(frozen=True, kw_only=True)
 class LoadedScenario:
-    """A parsed scenario with the exact TOML text it came from (stored with every run)."""
+    """A parsed scenario with TOML text that reproduces it (stored with every run): the file
+    itself, or, after `--set` overrides, the overridden table written out again."""
 
     config: Scenario
     text: str
@@ -275,11 +276,27 @@ def apply_overrides(table: dict, overrides: list[str]) -> dict:
     return table
 
 
-def overrides_text(overrides: list[str]) -> str:
-    """The overrides as TOML comments, appended to the stored scenario text."""
-    if not overrides:
-        return ""
-    return "\n# command-line overrides:\n" + "".join(f"# --set {o}\n" for o in overrides)
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    return repr(v)
+
+
+def dump_toml(table: dict, prefix: str = "") -> str:
+    """TOML text of a table of scalars, arrays and sub-tables (what scenario files hold)."""
+    scalars = [f"{k} = {_toml_value(v)}\n" for k, v in table.items() if not isinstance(v, dict)]
+    out = ("".join(scalars) if scalars else "")
+    for k, v in table.items():
+        if isinstance(v, dict):
+            name = f"{prefix}.{k}" if prefix else k
+            body = dump_toml(v, name)
+            has_scalars = any(not isinstance(x, dict) for x in v.values())
+            out += (f"\n[{name}]\n" if has_scalars or not v else "") + body
+    return out
 
 
 def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> LoadedScenario:
@@ -295,13 +312,21 @@ def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Load
     else:
         raise ConfigError("scenario", f"no built-in scenario or file named {name_or_path!r} "
                           f"(built-ins: {', '.join(builtin_names())})")
+    return load_scenario_text(text, source, overrides)
+
+
+def load_scenario_text(text: str, source: str, overrides: list[str] | None = None) -> LoadedScenario:
+    """Parse scenario TOML text, apply `--set` overrides and validate."""
+    overrides = overrides or []
     try:
         table = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ConfigError("scenario", f"{source} is not valid TOML: {e}") from None
-    table = apply_overrides(table, overrides)
+    if overrides:
+        table = apply_overrides(table, overrides)
+        text = f"# {source} with --set {' --set '.join(overrides)}\n" + dump_toml(table)
     config = parse(Scenario, table)
-    return LoadedScenario(config=config, text=text + overrides_text(overrides), source=source)
+    return LoadedScenario(config=config, text=text, source=source)
 
 
 def replace(config: Scenario, **sections) -> Scenario:

@@ -255,8 +255,9 @@ class Run:
             wall = time.perf_counter() - t_start
             summary = self._summary(wall, out)
             writer.set_attrs(finished=True, wall_s=wall)
-        finally:
-            writer.close()
+        except BaseException:
+            self._flush(writer, flushed, done)  # keep what the device computed since the last flush
+            raise
         write_json_atomic(out / "summary.json", summary)
         if not opts.quiet:
             print(format_table(summary, self.config.scenario.reference))
@@ -306,6 +307,6 @@ def with_duration(loaded: LoadedScenario, duration_s: float | None) -> LoadedSce
     cfg = loaded.config
     if duration_s <= 0:
         raise WarpPdError(f"--duration must be > 0, got {duration_s}")
-    new_time = dataclasses.replace(cfg.time, duration_s=duration_s)
-    return dataclasses.replace(loaded, config=dataclasses.replace(cfg, time=new_time),
-                               text=loaded.text + f"# --duration {duration_s}\n")
+    from .config import load_scenario_text
+
+    return load_scenario_text(loaded.text, loaded.source, [f"time.duration_s={duration_s!r}"])

@@ -1,7 +1,10 @@
-"""results.h5: the time series of a run, appended and flushed as it goes.
+"""results.h5: the time series of a run, appended as it goes.
 
-The file is opened in SWMR mode (single writer, multiple readers): every flush leaves it
-readable, so a killed run keeps everything up to its last flush and can be watched live.
+Each flush opens the file, appends in SWMR mode (single writer, multiple readers: the file
+stays consistent at every point of the write) and closes it again. Between flushes the file
+is closed and clean, so a run killed then leaves a results.h5 that any HDF5 reader opens,
+holding every step up to the last flush. A kill during the few milliseconds of a flush leaves
+it flagged as open: `open_results` (or `h5clear -s`) still reads it.
 """
 
 from __future__ import annotations
@@ -22,43 +25,45 @@ SERIES_UNITS = {
 }
 
 
+def open_results(path):
+    """Open a results.h5 for reading, also one whose writer was killed during a flush."""
+    try:
+        return h5py.File(path, "r")
+    except OSError:
+        return h5py.File(path, "r", libver="latest", swmr=True)
+
+
 class SeriesWriter:
     def __init__(self, path, body_name: str, cylinder_names: list[str], attrs: dict):
         self.path = path
-        self.body = body_name
-        self.cylinders = cylinder_names
-        self.file = h5py.File(path, "w", libver="latest")
-        for key, value in attrs.items():
-            self.file.attrs[key] = value
-        self.datasets = {}
-        for name, (unit, doc) in SERIES_UNITS.items():
-            group_name = f"{body_name}/{name}" if name in ("damage_mean", "broken_bonds") else name
-            self._create(group_name, unit, doc)
-        for c in cylinder_names:
-            self._create(f"cylinders/{c}/force", "N", f"contact load on cylinder {c} along its load direction")
-            self._create(f"cylinders/{c}/contacts", "1", f"points relocated by cylinder {c} in the step")
-        self.file.swmr_mode = True
+        with h5py.File(path, "w", libver="latest") as f:
+            for key, value in attrs.items():
+                f.attrs[key] = value
+            for name, (unit, doc) in SERIES_UNITS.items():
+                group_name = f"{body_name}/{name}" if name in ("damage_mean", "broken_bonds") else name
+                self._create(f, group_name, unit, doc)
+            for c in cylinder_names:
+                self._create(f, f"cylinders/{c}/force", "N", f"contact load on cylinder {c} along its load direction")
+                self._create(f, f"cylinders/{c}/contacts", "1", f"points relocated by cylinder {c} in the step")
 
-    def _create(self, name, unit, doc):
-        ds = self.file.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8", chunks=(4096,))
+    @staticmethod
+    def _create(f, name, unit, doc):
+        ds = f.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8", chunks=(4096,))
         ds.attrs["unit"] = unit
         ds.attrs["description"] = doc
-        self.datasets[name] = ds
 
     def append(self, columns: dict[str, np.ndarray]) -> None:
-        """Append equal-length columns keyed like the datasets, then flush."""
-        for name, values in columns.items():
-            ds = self.datasets[name]
-            n = ds.shape[0]
-            ds.resize((n + len(values),))
-            ds[n:] = values
-        self.file.flush()
+        """Append equal-length columns keyed like the datasets."""
+        with h5py.File(self.path, "a", libver="latest") as f:
+            f.swmr_mode = True
+            for name, values in columns.items():
+                ds = f[name]
+                n = ds.shape[0]
+                ds.resize((n + len(values),))
+                ds[n:] = values
+            f.flush()
 
     def set_attrs(self, **attrs) -> None:
-        for k, v in attrs.items():
-            self.file.attrs[k] = v
-        self.file.flush()
-
-    def close(self) -> None:
-        if self.file.id.valid:
-            self.file.close()
+        with h5py.File(self.path, "a", libver="latest") as f:
+            for k, v in attrs.items():
+                f.attrs[k] = v
