@@ -36,7 +36,9 @@ def relocation_kernel(scalar, has_bc: bool):
         if wp.static(has_bc):
             if bc_index[i] >= 0:
                 return
-        y = wp.vec3d(x0[i] + u[i])
+        # In float64: in float32, x0 + u would round positions to ~1e-6 m at x0 ~ 10 m, a
+        # sizeable share of one step's penetration (v0 dt = 5e-5 m in the ice case).
+        y = wp.vec3d(x0[i]) + wp.vec3d(u[i])
         moved = wp.vec3d()
         for b in range(center.shape[0]):
             rel = y + moved - center[b]

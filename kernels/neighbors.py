@@ -9,6 +9,9 @@ import warp as wp
 
 from ..errors import WarpPdError
 
+# Bond slots are addressed as k * n_points + i in 32-bit integers.
+MAX_BOND_SLOTS = 2**31 - 1
+
 
 @wp.kernel(enable_backward=False)
 def count_neighbors(
@@ -69,7 +72,7 @@ def build_bond_list(points64, delta, device):
               outputs=[counts], device=device)
     max_bonds = int(counts.numpy().max()) if n else 0
     slots = max_bonds * n
-    if slots > 2**31 - 1:
+    if slots > MAX_BOND_SLOTS:
         raise WarpPdError(
             f"the model needs {slots:,} bond slots ({n:,} points x {max_bonds} bonds), above the "
             "2^31-1 that 32-bit bond indexing addresses; coarsen the lattice or reduce the horizon")

@@ -31,3 +31,12 @@ def test_interior_point_has_full_horizon(device):
     # On a cubic lattice, the points within 3 dx of a point (itself excluded) number 122.
     model = build_model(make_scenario(body={"points": [7, 7, 7]}), device)
     assert model.bond_count.numpy().max() == 122
+
+
+def test_too_many_bond_slots_is_refused(device, monkeypatch):
+    from warp_pd.errors import WarpPdError
+    from warp_pd.kernels import neighbors
+
+    monkeypatch.setattr(neighbors, "MAX_BOND_SLOTS", 1000)  # 6*5*4 points x 56 bonds > 1000
+    with pytest.raises(WarpPdError, match="32-bit bond indexing"):
+        build_model(make_scenario(), device)
