@@ -6,7 +6,6 @@ amplitude (1e-5 here). So in float64 H may drift by no more than ~1e-5 relative;
 """
 
 import numpy as np
-import pytest
 import warp as wp
 
 from warp_pd.kernels.energy import strain_energy_density

@@ -62,7 +62,6 @@ def test_cpu_and_cuda_agree(runs):
     cpu, gpu = runs["cpu"][0], runs["cuda:0"][0]
     with h5py.File(f"{cpu['run_dir']}/results.h5") as a, h5py.File(f"{gpu['run_dir']}/results.h5") as b:
         u_cpu, u_gpu = a["structure/u"][:], b["structure/u"][:]
-        f_cpu, f_gpu = a["structure/force"][:], b["structure/force"][:]
     # Until bonds start breaking the two differ only by float32 rounding (~1e-6 relative);
     # after, a bond that breaks a step earlier on one device moves the force locally. Over
     # 300 steps the structure displacement (an integral of the force) stays within 1%.

@@ -42,6 +42,11 @@ class Material:
     tensile_strength_Pa: float | None = spec(
         "tensile strength sigma_t [Pa]: s_0 = sigma_t/E, s_c = -strength_ratio*s_0 (Eq 10)",
         None, check=positive)
+    flexural_strength_Pa: float | None = spec(
+        "flexural strength sigma_f [Pa] of a beam of height h (the body's z size): the tensile strength "
+        "follows from Jin et al.'s mean strength criterion, sigma_t = sigma_f (1 - D/h), "
+        "D = h/2 (sigma_f - sigma_y)/sigma_f (Eq 21-22), with sigma_y = yield_strength_Pa",
+        None, check=positive)
     strength_ratio: float = spec("compressive over tensile critical stretch |s_c|/s_0 [-]", 4.0,
                                  check=positive)
     compressive_failure: str = spec(
@@ -53,9 +58,12 @@ class Material:
         if abs(self.poisson_ratio - 0.25) > 1e-12:
             raise ConfigError(f"{path}.poisson_ratio",
                               f"bond-based peridynamics in 3D has nu = 1/4 only, got {self.poisson_ratio}")
-        if self.compressive_strength_Pa is not None and self.tensile_strength_Pa is not None:
-            raise ConfigError(f"{path}.tensile_strength_Pa",
-                              "give either compressive_strength_Pa or tensile_strength_Pa, not both")
+        given = [k for k in ("compressive_strength_Pa", "tensile_strength_Pa", "flexural_strength_Pa")
+                 if getattr(self, k) is not None]
+        if len(given) > 1:
+            raise ConfigError(f"{path}.{given[1]}", f"give only one of {', '.join(given)}")
+        if self.flexural_strength_Pa is not None and self.yield_strength_Pa is None:
+            raise ConfigError(f"{path}.yield_strength_Pa", "is needed with flexural_strength_Pa (Eq 22)")
 
     @property
     def bulk_modulus_Pa(self) -> float:
@@ -64,16 +72,24 @@ class Material:
 
     @property
     def damage(self) -> bool:
-        return self.compressive_strength_Pa is not None or self.tensile_strength_Pa is not None
+        return any(x is not None for x in (self.compressive_strength_Pa, self.tensile_strength_Pa,
+                                           self.flexural_strength_Pa))
+
+    def tensile_strength_from_flexural(self, height_m: float) -> float:
+        """sigma_t = sigma_f (1 - D/h), D = (h/2)(sigma_f - sigma_y)/sigma_f (Eq 21-22) [Pa]."""
+        sf, sy = self.flexural_strength_Pa, self.yield_strength_Pa
+        offset = 0.5 * height_m * (sf - sy) / sf
+        return sf * (1.0 - offset / height_m)
 
     @property
     def plastic(self) -> bool:
         return self.yield_strength_Pa is not None
 
-    @property
-    def critical_stretch(self) -> tuple[float, float]:
-        """(s_0 > 0, s_c < 0) [-]; s_c = -inf when compressive failure is off."""
-        if self.tensile_strength_Pa is not None:
+    def critical_stretch(self, height_m: float) -> tuple[float, float]:
+        """(s_0 > 0, s_c < 0) [-] for a body of height h [m]; s_c = -inf when compressive failure is off."""
+        if self.flexural_strength_Pa is not None:
+            s0 = self.tensile_strength_from_flexural(height_m) / self.youngs_modulus_Pa
+        elif self.tensile_strength_Pa is not None:
             s0 = self.tensile_strength_Pa / self.youngs_modulus_Pa
         elif self.compressive_strength_Pa is not None:
             s0 = self.compressive_strength_Pa / self.youngs_modulus_Pa / self.strength_ratio
@@ -179,6 +195,24 @@ class Cylinder:
 
 
 @dataclass(frozen=True, kw_only=True)
+class Probe:
+    point_m: Vec3 = spec("the lattice point nearest this position is watched [m]")
+    direction: Vec3 = spec("its displacement along this direction is recorded as /<body>/<probe> [m]",
+                           (0.0, 0.0, 1.0), check=nonzero_vector)
+
+
+@dataclass(frozen=True, kw_only=True)
+class Failure:
+    cylinder: str = spec("the cylinder whose load defines failure (e.g. the loading pin)")
+    load_drop_fraction: float = spec("failure once the smoothed load falls below (1 - this) x its peak [-]",
+                                     0.5, check=in_range(0.0, 1.0))
+    smoothing_s: float = spec("moving-average window of the load for the failure test [s]", 1e-4,
+                              check=positive)
+    deflection_probe: str | None = spec("probe giving the deflection reported at failure", None)
+    stop: bool = spec("end the run at failure (else run to time.duration_s)", True)
+
+
+@dataclass(frozen=True, kw_only=True)
 class Time:
     dt_s: float = spec("time step [s]", check=positive)
     duration_s: float = spec("simulated duration [s]", check=positive)
@@ -212,12 +246,23 @@ class Scenario:
     time: Time = spec("time stepping")
     boundary: Boundary = spec("boundary sets", Boundary())
     cylinders: dict[str, Cylinder] = spec("rigid cylinders in contact with the body, by name", {})
+    probes: dict[str, Probe] = spec("points whose displacement is recorded every row, by name", {})
+    failure: Failure | None = spec("detect structural failure from a cylinder's load (beam tests)", None)
     numerics: Numerics = spec("numerical options", Numerics())
     output: Output = spec("what is written and how often", Output())
 
     def validate(self, path):
         if self.output.structure is not None and self.output.structure not in self.cylinders:
             raise ConfigError("output.structure", f"no cylinder named {self.output.structure!r}")
+        reserved = {self.body.name, "time", "cylinders"}
+        for name in list(self.cylinders) + list(self.probes):
+            if name in reserved:
+                raise ConfigError(f"cylinders.{name}", f"the name {name!r} is taken by an output group")
+        if self.failure is not None:
+            if self.failure.cylinder not in self.cylinders:
+                raise ConfigError("failure.cylinder", f"no cylinder named {self.failure.cylinder!r}")
+            if self.failure.deflection_probe is not None and self.failure.deflection_probe not in self.probes:
+                raise ConfigError("failure.deflection_probe", f"no probe named {self.failure.deflection_probe!r}")
         if sum(c.sdof is not None for c in self.cylinders.values()) > 1:
             raise ConfigError("cylinders", "at most one cylinder may carry an sdof oscillator")
         if self.time.dt_s > self.time.duration_s:

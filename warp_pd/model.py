@@ -73,6 +73,9 @@ class Model:
     bc_velocity: wp.array | None  # prescribed velocity per boundary set [m/s]
     held_host: np.ndarray  # bool per point, in a boundary set
     bodies: Bodies
+    probe_names: list[str]
+    probe_index: wp.array  # int32 per probe: the watched point
+    probe_direction: wp.array  # vec3d per probe: unit direction of the recorded displacement
     dt_s: float
     series_every_steps: int
     neighbor_build_s: float
@@ -146,7 +149,10 @@ def build_model(config: Scenario, device: str) -> Model:
     else:
         bc_index = bc_velocity = None
 
-    s0, sc = mat.critical_stretch
+    s0, sc = mat.critical_stretch(body.shape[2] * dx)
+    probe_names = list(config.probes)
+    probe_idx = [int(np.argmin(((points - np.asarray(p.point_m)) ** 2).sum(axis=1))) for p in config.probes.values()]
+    probe_dir = np.asarray([unit(p.direction) for p in config.probes.values()]).reshape(-1, 3)
     volume = dx**3
     x0_np = points.astype(np.float32 if scalar is wp.float32 else np.float64)
     return Model(
@@ -159,6 +165,8 @@ def build_model(config: Scenario, device: str) -> Model:
         parabolic=body.micromodulus == "parabolic", plastic=mat.plastic, damage=mat.damage,
         compressive_failure=mat.damage and math.isfinite(sc), s0=s0, sc=sc, s_yield=mat.yield_stretch,
         bc_index=bc_index, bc_velocity=bc_velocity, held_host=held,
-        bodies=_bodies(config, points, device), dt_s=config.time.dt_s,
+        bodies=_bodies(config, points, device), probe_names=probe_names,
+        probe_index=wp.array(np.asarray(probe_idx, dtype=np.int32), dtype=wp.int32, device=device),
+        probe_direction=wp.array(probe_dir, dtype=wp.vec3d, device=device), dt_s=config.time.dt_s,
         series_every_steps=config.output.series_every_steps, neighbor_build_s=neighbor_s,
     )

@@ -4,7 +4,6 @@ the device only at those triggers."""
 
 from __future__ import annotations
 
-import dataclasses
 import datetime as _dt
 import math
 import sys
@@ -16,14 +15,15 @@ import numpy as np
 import warp as wp
 
 from . import __version__
-from .config import LoadedScenario, Scenario
+from .config import LoadedScenario, Scenario, load_scenario_text
 from .errors import InstabilityDetected, WarpPdError
 from .io import vtk_writer
 from .io.hdf5_writer import SeriesWriter
 from .io.summary import format_table, load_statistics, write_json_atomic
-from .kernels.structure import HISTORY_FIXED_COLUMNS
+from .failure import failure_index, failure_summary, smooth, window_rows
 from .model import Model, build_model
 from .progress import Progress
+from .series import SeriesLayout
 from .solver import Stepper
 from .stability import StableSteps, check_time_step, stable_steps
 from .state import State, new_state
@@ -138,6 +138,7 @@ class Run:
         self.state = new_state(self.model, self.sched.flush_steps // self.sched.every)
         self.stepper = Stepper(self.model, self.state, self.sched.block)
         self.structure = self.config.structure_name
+        self.layout = SeriesLayout(self.model)
         self.rows: list[np.ndarray] = []
 
     # ----- reporting -------------------------------------------------------------------------
@@ -174,22 +175,19 @@ class Run:
         first = ((start + every - 1) // every) % self.state.history.shape[0]
         rows = self.state.history.numpy()[first:first + count].copy()  # on the CPU numpy() is a view
         self.rows.append(rows)
-        b = self.model.bodies
-        nb = b.count
-        k = self.config.structure_name
-        si = b.names.index(k) if k is not None else None
-        cols = {
-            "time": rows[:, 0], "structure/u": rows[:, 1], "structure/v": rows[:, 2],
-            "structure/a": rows[:, 3],
-            f"{self.config.body.name}/broken_bonds": rows[:, 4],
-            f"{self.config.body.name}/damage_mean": rows[:, 5],
-            "structure/force": rows[:, HISTORY_FIXED_COLUMNS + si] if si is not None else np.zeros(count),
-            "structure/contacts": rows[:, HISTORY_FIXED_COLUMNS + nb + si] if si is not None else np.zeros(count),
-        }
-        for i, name in enumerate(b.names):
-            cols[f"cylinders/{name}/force"] = rows[:, HISTORY_FIXED_COLUMNS + i]
-            cols[f"cylinders/{name}/contacts"] = rows[:, HISTORY_FIXED_COLUMNS + nb + i]
-        writer.append(cols)
+        writer.append(self.layout.columns(rows))
+
+    def _all_columns(self) -> dict[str, np.ndarray]:
+        rows = np.concatenate(self.rows) if self.rows else np.zeros((0, self.state.history.shape[1]))
+        return self.layout.columns(rows)
+
+    def _failed(self) -> bool:
+        f = self.config.failure
+        if f is None or not f.stop:
+            return False
+        force = self._all_columns()[f"{f.cylinder}/force"]
+        dt_row = self.model.dt_s * self.sched.every
+        return failure_index(smooth(force, window_rows(f, dt_row)), f) is not None
 
     def _snapshot(self, snaps, step: int) -> None:
         if snaps is None:
@@ -220,7 +218,7 @@ class Run:
         out = _new_run_dir(self.config, opts)
         out.mkdir(parents=True, exist_ok=True)
         (out / "scenario.toml").write_text(self.loaded.text)
-        writer = SeriesWriter(out / "results.h5", self.config.body.name, self.model.bodies.names, self._attrs())
+        writer = SeriesWriter(out / "results.h5", self.layout.units(), self._attrs())
         snaps = None
         if self.sched.snapshot_steps:
             if vtk_writer.available():
@@ -248,12 +246,15 @@ class Run:
                         self._flush(writer, flushed, done)
                         flushed = done
                         self._check_finite(done)
+                        if self._failed():
+                            _say(opts, f"failure detected: stopping at t = {done * self.model.dt_s:.6g} s")
+                            break
                     if s.snapshot_steps and done % s.snapshot_steps == 0:
                         self._snapshot(snaps, done)
                     bar.update(done)
             wp.synchronize_device(self.model.device)
             wall = time.perf_counter() - t_start
-            summary = self._summary(wall, out)
+            summary = self._summary(wall, out, done)
             writer.set_attrs(finished=True, wall_s=wall)
         except BaseException:
             self._flush(writer, flushed, done)  # keep what the device computed since the last flush
@@ -264,27 +265,35 @@ class Run:
             print(f"outputs in {out}")
         return summary
 
-    def _summary(self, wall_s: float, out: Path) -> dict:
-        rows = np.concatenate(self.rows) if self.rows else np.zeros((0, self.state.history.shape[1]))
-        b = self.model.bodies
-        nb, name = b.count, self.structure
-        si = b.names.index(name) if name is not None else None
-        force = rows[:, HISTORY_FIXED_COLUMNS + si] if si is not None else np.zeros(len(rows))
+    def _summary(self, wall_s: float, out: Path, steps_done: int) -> dict:
+        cols = self._all_columns()
+        t = cols["time"]
+        name = self.structure
+        zeros = np.zeros(len(t))
+        force = cols[f"{name}/force"] if name is not None else zeros
         speed = self.config.cylinders[name].speed_m_s if name is not None else 0.0
-        stats = load_statistics(rows[:, 0], force, rows[:, 1], rows[:, 2], rows[:, 3], speed)
+        u, v, a = (cols.get(f"{name}/{k}", zeros) for k in "uva")
+        summary = load_statistics(t, force, u, v, a, speed)
+        f = self.config.failure
+        if f is not None:
+            deflection = cols[f"{self.config.body.name}/{f.deflection_probe}"] if f.deflection_probe else None
+            summary.update(failure_summary(t, cols[f"{f.cylinder}/force"], deflection, f,
+                                           self.model.dt_s * self.sched.every))
         m, st = self.model, self.steps
+        broken = cols[f"{self.config.body.name}/broken_bonds"]
+        damage = cols[f"{self.config.body.name}/damage_mean"]
         return {
-            **stats,
-            "duration_s": self.sched.n_steps * m.dt_s,
-            "steps": self.sched.n_steps,
+            **summary,
+            "duration_s": steps_done * m.dt_s,
+            "steps": steps_done,
             "dt_s": m.dt_s,
             "dt_stable_s": st.sharp_s,
             "dt_stable_eq20_s": st.eq20_s,
             "dt_stable_sdof_s": st.sdof_s if math.isfinite(st.sdof_s) else None,
             "particles": m.n_points,
             "bonds": m.n_bonds // 2,
-            "broken_bonds": float(rows[-1, 4]) if len(rows) else 0.0,
-            "damage_mean": float(rows[-1, 5]) if len(rows) else 0.0,
+            "broken_bonds": float(broken[-1]) if len(t) else 0.0,
+            "damage_mean": float(damage[-1]) if len(t) else 0.0,
             "compressive_failure": self.config.material.compressive_failure,
             "precision": self.config.numerics.precision,
             "structure": name,
@@ -304,9 +313,6 @@ def run_scenario(loaded: LoadedScenario, options: RunOptions) -> dict | None:
 def with_duration(loaded: LoadedScenario, duration_s: float | None) -> LoadedScenario:
     if duration_s is None:
         return loaded
-    cfg = loaded.config
     if duration_s <= 0:
         raise WarpPdError(f"--duration must be > 0, got {duration_s}")
-    from .config import load_scenario_text
-
     return load_scenario_text(loaded.text, loaded.source, [f"time.duration_s={duration_s!r}"])

@@ -48,7 +48,7 @@ class State:
 
 
 def history_columns(model: Model) -> int:
-    return HISTORY_FIXED_COLUMNS + 2 * model.bodies.count
+    return HISTORY_FIXED_COLUMNS + 2 * model.bodies.count + len(model.probe_names)
 
 
 def new_state(model: Model, history_rows: int) -> State:

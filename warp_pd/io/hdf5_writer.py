@@ -12,19 +12,6 @@ from __future__ import annotations
 import h5py
 import numpy as np
 
-# dataset path -> (history column or per-body column key, unit, description)
-SERIES_UNITS = {
-    "time": ("s", "simulated time"),
-    "structure/force": ("N", "ice load on the structure along the drift direction"),
-    "structure/u": ("m", "structure displacement (SDOF) along the drift direction"),
-    "structure/v": ("m/s", "structure velocity"),
-    "structure/a": ("m/s^2", "structure acceleration"),
-    "structure/contacts": ("1", "points relocated by the structure in the step"),
-    "damage_mean": ("1", "mean damage index over all points (Eq 9)"),
-    "broken_bonds": ("1", "bonds broken so far"),
-}
-
-
 def open_results(path):
     """Open a results.h5 for reading, also one whose writer was killed during a flush."""
     try:
@@ -34,17 +21,14 @@ def open_results(path):
 
 
 class SeriesWriter:
-    def __init__(self, path, body_name: str, cylinder_names: list[str], attrs: dict):
+    def __init__(self, path, units: dict[str, tuple[str, str]], attrs: dict):
+        """Create the file with one empty, growable dataset per `units` entry (path -> unit, doc)."""
         self.path = path
         with h5py.File(path, "w", libver="latest") as f:
             for key, value in attrs.items():
                 f.attrs[key] = value
-            for name, (unit, doc) in SERIES_UNITS.items():
-                group_name = f"{body_name}/{name}" if name in ("damage_mean", "broken_bonds") else name
-                self._create(f, group_name, unit, doc)
-            for c in cylinder_names:
-                self._create(f, f"cylinders/{c}/force", "N", f"contact load on cylinder {c} along its load direction")
-                self._create(f, f"cylinders/{c}/contacts", "1", f"points relocated by cylinder {c} in the step")
+            for name, (unit, doc) in units.items():
+                self._create(f, name, unit, doc)
 
     @staticmethod
     def _create(f, name, unit, doc):
