@@ -98,6 +98,18 @@ def stats(run_dir: Path = typer.Argument(..., help="a run directory (holding res
 
 
 @app.command()
+def plot(run_dir: Path = typer.Argument(..., help="a run directory (holding results.h5)")):
+    """Write PNG figures of a run into RUN_DIR/plots/."""
+    from .plots import plot_run
+
+    try:
+        for path in plot_run(run_dir):
+            typer.echo(str(path))
+    except WarpPdError as err:
+        _fail(err)
+
+
+@app.command()
 def fields():
     """List every scenario field with its type and unit."""
     from .config import Scenario

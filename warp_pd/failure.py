@@ -20,9 +20,10 @@ def smooth(values: np.ndarray, window: int) -> np.ndarray:
     return out
 
 
-def failure_index(force_s: np.ndarray, cfg: Failure) -> int | None:
-    """Row of the peak smoothed load, once the load has since fallen below (1 - f) x peak."""
-    if len(force_s) == 0:
+def failure_index(force_s: np.ndarray, broken: np.ndarray, cfg: Failure) -> int | None:
+    """Row of the peak smoothed load, once the load has since fallen below (1 - f) x peak
+    with bonds broken (a drop without broken bonds is a bounce, not a crack)."""
+    if len(force_s) == 0 or broken[-1] <= 0:
         return None
     peak = int(np.argmax(force_s))
     if force_s[peak] <= 0:
@@ -35,7 +36,7 @@ def window_rows(cfg: Failure, dt_row_s: float) -> int:
     return max(1, int(round(cfg.smoothing_s / dt_row_s)))
 
 
-def failure_summary(t, force, deflection, cfg: Failure, dt_row_s: float) -> dict:
+def failure_summary(t, force, deflection, broken, cfg: Failure, dt_row_s: float) -> dict:
     """P_fail_N, deflection_at_fail_m, t_fail_s and stiffness_N_per_m (None where undefined).
 
     The stiffness is the least-squares slope of smoothed load against deflection over the rows
@@ -43,7 +44,7 @@ def failure_summary(t, force, deflection, cfg: Failure, dt_row_s: float) -> dict
     transient, and before cracking bends the curve over.
     """
     fs = smooth(np.asarray(force), window_rows(cfg, dt_row_s))
-    i = failure_index(fs, cfg)
+    i = failure_index(fs, np.asarray(broken), cfg)
     peak = int(np.argmax(fs)) if len(fs) else 0
     out = {"failed": i is not None, "P_fail_N": float(fs[peak]) if len(fs) else 0.0,
            "t_fail_s": float(t[peak]) if i is not None else None,

@@ -48,36 +48,33 @@ def clearance(points: np.ndarray, center, axis, radius: float) -> float:
 def start_center(points: np.ndarray, name: str, cyl: Cylinder) -> np.ndarray:
     """The cylinder's axis point at t = 0, after applying `standoff_m` [m].
 
-    With a standoff, the cylinder slides along its motion direction until its surface is that
-    far from the nearest point (bisection on the clearance, which grows monotonically as the
-    cylinder backs away). Raises if the cylinder starts inside the body.
+    With a standoff, the cylinder slides along its motion direction d to where its surface
+    first comes within `standoff_m` of a point: for each point, the smallest s with
+    |r - s d_perp| = R + standoff (r, d_perp: the point's offset and d, perpendicular to the
+    axis) is a quadratic's smaller root; the first point met sets s. Raises if the cylinder
+    starts inside the body.
     """
     center = np.asarray(cyl.center_m, dtype=float)
     path = f"cylinders.{name}"
+    a = unit(cyl.axis)
     if cyl.standoff_m is not None:
         d = unit(cyl.direction)
-        target = cyl.standoff_m
-
-        def gap(s):
-            return clearance(points, center + s * d, cyl.axis, cyl.radius_m) - target
-
-        lo, hi = -1.0, 1.0
-        span = float(np.ptp(points, axis=0).max()) + cyl.diameter_m + 1.0
-        while gap(lo) < 0 and -lo < 1e3 * span:
-            lo *= 2.0
-        while gap(hi) > 0 and hi < 1e3 * span:
-            hi *= 2.0
-        if gap(lo) < 0 or gap(hi) > 0:
-            raise ConfigError(f"{path}.standoff_m", "the cylinder never reaches that standoff along its direction")
-        for _ in range(200):
-            mid = 0.5 * (lo + hi)
-            if gap(mid) > 0:
-                lo = mid
-            else:
-                hi = mid
-        center = center + lo * d
-    gap0 = clearance(points, center, cyl.axis, cyl.radius_m)
-    if gap0 < 0:
+        rel = points - center
+        r = rel - np.outer(rel @ a, a)
+        dp = d - (d @ a) * a
+        dd = float(dp @ dp)
+        if dd < 1e-12:
+            raise ConfigError(f"{path}.direction", "moves the cylinder along its own axis: no standoff can be set")
+        rho = cyl.radius_m + cyl.standoff_m
+        b = r @ dp
+        disc = b * b - dd * ((r * r).sum(axis=1) - rho * rho)
+        hit = disc >= 0
+        if not hit.any():
+            raise ConfigError(f"{path}.standoff_m", "the cylinder's path along its direction misses the body")
+        s_enter = (b[hit] - np.sqrt(disc[hit])) / dd
+        center = center + float(s_enter.min()) * d
+    gap0 = clearance(points, center, a, cyl.radius_m)
+    if gap0 < -1e-12 * max(1.0, cyl.radius_m):
         raise ConfigError(f"{path}.center_m",
                           f"the cylinder starts inside the body (the nearest point is {-gap0:.4g} m inside "
                           "its surface); move it out or set standoff_m")

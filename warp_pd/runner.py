@@ -185,9 +185,11 @@ class Run:
         f = self.config.failure
         if f is None or not f.stop:
             return False
-        force = self._all_columns()[f"{f.cylinder}/force"]
+        cols = self._all_columns()
+        force = cols[f"{f.cylinder}/force"]
         dt_row = self.model.dt_s * self.sched.every
-        return failure_index(smooth(force, window_rows(f, dt_row)), f) is not None
+        broken = cols[f"{self.config.body.name}/broken_bonds"]
+        return failure_index(smooth(force, window_rows(f, dt_row)), broken, f) is not None
 
     def _snapshot(self, snaps, step: int) -> None:
         if snaps is None:
@@ -277,7 +279,8 @@ class Run:
         f = self.config.failure
         if f is not None:
             deflection = cols[f"{self.config.body.name}/{f.deflection_probe}"] if f.deflection_probe else None
-            summary.update(failure_summary(t, cols[f"{f.cylinder}/force"], deflection, f,
+            summary.update(failure_summary(t, cols[f"{f.cylinder}/force"], deflection,
+                                           cols[f"{self.config.body.name}/broken_bonds"], f,
                                            self.model.dt_s * self.sched.every))
         m, st = self.model, self.steps
         broken = cols[f"{self.config.body.name}/broken_bonds"]

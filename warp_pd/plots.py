@@ -1,0 +1,109 @@
+"""PNG figures of a run (matplotlib, headless): the ice case's force, displacement and
+acceleration histories (the paper's Figs 13-15), the beam's load-deflection and
+deflection-time curves (Fig. 9)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .config import load_scenario_text
+from .errors import WarpPdError
+from .failure import smooth, window_rows
+from .io.hdf5_writer import open_results
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _history(ax, t, y, label, unit, scale=1.0):
+    """A time history with its mean (after first contact) and maximum marked."""
+    y = np.asarray(y) * scale
+    ax.plot(t, y, lw=0.6, color="tab:blue", label=label)
+    ax.axhline(y.mean(), color="tab:orange", ls="--", lw=1, label=f"mean {y.mean():.4g} {unit}")
+    k = int(np.argmax(np.abs(y)))
+    ax.plot(t[k], y[k], "rv", label=f"max |{label}| {abs(y[k]):.4g} {unit}")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(f"{label} [{unit}]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+
+
+def plot_run(run_dir: Path) -> list[Path]:
+    """Write the figures of one run into RUN_DIR/plots/ and return their paths."""
+    run_dir = Path(run_dir)
+    path = run_dir / "results.h5"
+    if not path.is_file():
+        raise WarpPdError(f"no results.h5 in {run_dir}")
+    with open_results(path) as f:
+        config = load_scenario_text(f.attrs["scenario_toml"], str(path)).config
+        data = {k: f[k][:] for k in _datasets(f)}
+    out = run_dir / "plots"
+    out.mkdir(exist_ok=True)
+    plt = _pyplot()
+    written = []
+    t = data["time"]
+    if config.failure is not None:
+        written += _beam_plots(plt, out, config, data, t)
+    name = config.structure_name
+    if name is not None and f"{name}/u" in data:
+        window = t >= t[np.flatnonzero(data[f"{name}/force"] != 0)[0]] if np.any(data[f"{name}/force"]) else t >= 0
+        for key, label, unit, scale, fig in [("force", "ice force", "kN", 1e-3, "ice_force.png"),
+                                             ("u", "displacement", "mm", 1e3, "structure_displacement.png"),
+                                             ("a", "acceleration", "m/s^2", 1.0, "structure_acceleration.png")]:
+            figure, ax = plt.subplots(figsize=(8, 3.2), constrained_layout=True)
+            _history(ax, t[window], data[f"{name}/{key}"][window], label, unit, scale)
+            ax.set_title(f"{config.scenario.name}: {label} of the structure")
+            figure.savefig(out / fig, dpi=120)
+            plt.close(figure)
+            written.append(out / fig)
+    if not written:
+        raise WarpPdError(f"nothing to plot in {run_dir}: no oscillator and no failure test")
+    return written
+
+
+def _datasets(f) -> list[str]:
+    names = []
+    f.visititems(lambda n, o: names.append(n) if hasattr(o, "shape") else None)
+    return names
+
+
+def _beam_plots(plt, out: Path, config, data, t) -> list[Path]:
+    fcfg = config.failure
+    dt_row = config.time.dt_s * config.output.series_every_steps
+    force = smooth(data[f"{fcfg.cylinder}/force"], window_rows(fcfg, dt_row))
+    probe = fcfg.deflection_probe
+    deflection = data[f"{config.body.name}/{probe}"] if probe else data[f"{fcfg.cylinder}/displacement"]
+    summary_path = out.parent / "summary.json"
+    summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
+    figure, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+    ax.plot(deflection * 1e3, force, lw=0.8, label="warp-pd (smoothed load)")
+    if summary.get("deflection_at_fail_m") is not None:
+        ax.plot(summary["deflection_at_fail_m"] * 1e3, summary["P_fail_N"], "rv",
+                label=f"failure: {summary['P_fail_N']:.4g} N")
+    ax.set_xlabel("mid-span deflection [mm]")
+    ax.set_ylabel("load on the pin [N]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{config.scenario.name}: load against deflection")
+    figure.savefig(out / "load_deflection.png", dpi=120)
+    plt.close(figure)
+    figure, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+    ax.plot(t, deflection * 1e3, lw=0.8, label="mid-span deflection")
+    ax.plot(t, data[f"{fcfg.cylinder}/displacement"] * 1e3, lw=0.8, ls="--", label="pin travel")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("deflection [mm]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{config.scenario.name}: deflection against time")
+    figure.savefig(out / "deflection_time.png", dpi=120)
+    plt.close(figure)
+    return [out / "load_deflection.png", out / "deflection_time.png"]
