@@ -16,7 +16,8 @@ from .types import vec3_of
 
 
 @functools.cache
-def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, compressive_failure: bool):
+def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, compressive_failure: bool,
+                      protected_points: bool):
     vec3 = vec3_of(scalar)
 
     @wp.kernel(module="unique", enable_backward=False)
@@ -27,6 +28,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, comp
         bond_count: wp.array(dtype=wp.int32),
         alive: wp.array(dtype=wp.uint8),
         plastic_stretch: wp.array(dtype=scalar),
+        unbreakable: wp.array(dtype=wp.uint8),
         c0: scalar,
         inv_delta2: scalar,
         volume: scalar,
@@ -60,6 +62,9 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, comp
                 broke = s >= s0
                 if wp.static(compressive_failure):
                     broke = broke or s <= sc
+                if wp.static(protected_points):
+                    if unbreakable[i] != wp.uint8(0) or unbreakable[j] != wp.uint8(0):
+                        broke = False
                 if broke:
                     alive[b] = wp.uint8(0)
                     newly += 1
@@ -90,12 +95,13 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, comp
 def eval_bond_forces(model, state):
     """acc <- sum_j f(eta, xi) V_j / rho for every point; breaks and yields bonds in place."""
     m = model
-    kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.compressive_failure)
+    kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.compressive_failure,
+                               m.unbreakable is not None)
     wp.launch(
         kernel,
         dim=m.n_points,
         inputs=[m.x0, state.u, m.bond_partner, m.bond_count, state.bond_alive, state.plastic_stretch,
-                m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield],
+                m.unbreakable, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield],
         outputs=[state.acc, state.broken_count, state.broken_total, state.damage_sum],
         device=m.device,
     )

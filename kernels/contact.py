@@ -4,7 +4,8 @@ After the predictor, a point closer than R to a cylinder's axis is moved radiall
 surface by d = R - d0 along the radial unit normal n (Eq 12-13); its velocity is reset from
 the corrected displacement, v_c = (u_c - u(n)) / dt = v_p + d n / dt (Eq 14); and the force it
 puts on the cylinder is F_k = -rho V (v_c - v_p) / dt = -rho V d n / dt^2 (Eq 15), summed with
-atomics (Eq 16). Points of a boundary set are held by it and are not relocated.
+atomics (Eq 16). A point of a boundary set moves only in the components its set leaves free
+(a fixed point not at all), and only that part of the shift counts towards the force.
 """
 
 import functools
@@ -24,6 +25,7 @@ def relocation_kernel(scalar, has_bc: bool):
         u: wp.array(dtype=vec3),
         v: wp.array(dtype=vec3),
         bc_index: wp.array(dtype=wp.int32),
+        bc_mask: wp.array(dtype=vec3),
         center: wp.array(dtype=wp.vec3d),
         axis: wp.array(dtype=wp.vec3d),
         radius: wp.array(dtype=wp.float64),
@@ -33,9 +35,13 @@ def relocation_kernel(scalar, has_bc: bool):
         contacts: wp.array(dtype=wp.int32),
     ):
         i = wp.tid()
+        free = wp.vec3d(1.0, 1.0, 1.0)
         if wp.static(has_bc):
-            if bc_index[i] >= 0:
-                return
+            b_set = bc_index[i]
+            if b_set >= 0:
+                free = free - wp.vec3d(bc_mask[b_set])
+                if wp.length_sq(free) == wp.float64(0.0):
+                    return
         # In float64: in float32, x0 + u would round positions to ~1e-6 m at x0 ~ 10 m, a
         # sizeable share of one step's penetration (v0 dt = 5e-5 m in the ice case).
         y = wp.vec3d(x0[i]) + wp.vec3d(u[i])
@@ -53,7 +59,7 @@ def relocation_kernel(scalar, has_bc: bool):
                 else:
                     # On the axis: any normal will do; take one perpendicular to it.
                     n = wp.normalize(wp.cross(a, wp.vec3d(a[1], a[2], a[0]) + wp.vec3d(0.1, 0.2, 0.3)))
-                shift = (R - d0) * n
+                shift = wp.cw_mul(free, (R - d0) * n)
                 moved = moved + shift
                 wp.atomic_add(force, b, -point_mass_kg * shift / (dt * dt))
                 wp.atomic_add(contacts, b, 1)
@@ -72,7 +78,7 @@ def relocate_into_cylinders(model, state):
     wp.launch(
         relocation_kernel(model.scalar, model.bc_index is not None),
         dim=model.n_points,
-        inputs=[model.x0, state.u, state.v, model.bc_index, state.body_center, bodies.axis,
+        inputs=[model.x0, state.u, state.v, model.bc_index, model.bc_mask, state.body_center, bodies.axis,
                 bodies.radius, model.point_mass_kg, float(model.dt_s)],
         outputs=[state.body_force, state.contacts],
         device=model.device,

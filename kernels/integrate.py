@@ -1,6 +1,7 @@
 """Explicit central difference in leapfrog form (Eq 19):
 v(n+1/2) = v(n-1/2) + a(n) dt,  u(n+1) = u(n) + v(n+1/2) dt.
-Points of a boundary set take the set's prescribed velocity instead (zero when fixed).
+Points of a boundary set take the set's prescribed velocity in the components it prescribes
+(all three when fixed, one for a symmetry plane); the other components integrate freely.
 """
 
 import functools
@@ -21,6 +22,7 @@ def integrate_kernel(scalar, has_bc: bool):
         acc: wp.array(dtype=vec3),
         bc_index: wp.array(dtype=wp.int32),
         bc_velocity: wp.array(dtype=vec3),
+        bc_mask: wp.array(dtype=vec3),
         dt: scalar,
         nonfinite: wp.array(dtype=wp.int32),
     ):
@@ -29,7 +31,8 @@ def integrate_kernel(scalar, has_bc: bool):
         if wp.static(has_bc):
             b = bc_index[i]
             if b >= 0:
-                vi = bc_velocity[b]
+                m = bc_mask[b]
+                vi = wp.cw_mul(m, bc_velocity[b]) + wp.cw_mul(vec3(scalar(1.0)) - m, vi)
         ui = u[i] + vi * dt
         v[i] = vi
         u[i] = ui
@@ -44,7 +47,7 @@ def integrate(model, state):
     wp.launch(
         integrate_kernel(model.scalar, model.bc_index is not None),
         dim=model.n_points,
-        inputs=[state.u, state.v, state.acc, model.bc_index, model.bc_velocity, model.dt_s],
+        inputs=[state.u, state.v, state.acc, model.bc_index, model.bc_velocity, model.bc_mask, model.dt_s],
         outputs=[state.nonfinite],
         device=model.device,
     )

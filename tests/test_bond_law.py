@@ -74,3 +74,12 @@ def test_never_rule_keeps_compressed_bonds(device):
     assert state.broken_total.numpy()[0] == 0
     # tension still breaks at s_0
     assert bond_force(cfg, model, state, 2 * model.s0) == 0.0
+
+
+def test_protected_point_keeps_its_bonds(device):
+    import warp as wp
+
+    cfg, model, state = two_points(device)
+    model.unbreakable = wp.array(np.array([1, 0], dtype=np.uint8), dtype=wp.uint8, device=device)
+    assert bond_force(cfg, model, state, 2 * model.s0) == pytest.approx(2 * model.s0, rel=1e-6)
+    assert state.broken_total.numpy()[0] == 0

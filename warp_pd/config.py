@@ -146,11 +146,29 @@ class Body:
 
 
 @dataclass(frozen=True, kw_only=True)
+class Region:
+    box_min_m: Vec3 = spec("lower corner of the box holding the set's points [m]")
+    box_max_m: Vec3 = spec("upper corner of the box holding the set's points [m]")
+    velocity_m_s: Vec3 = spec("prescribed velocity of the set's points (zero: held in place) [m/s]",
+                              (0.0, 0.0, 0.0))
+    components: tuple[str, ...] = spec("which velocity components are prescribed, from x, y, z (the others "
+                                       "stay free: a symmetry plane prescribes one)", ("x", "y", "z"))
+
+    def validate(self, path):
+        if not self.components or any(c not in ("x", "y", "z") for c in self.components):
+            raise ConfigError(f"{path}.components", f"must list some of x, y, z, got {list(self.components)}")
+        if any(lo > hi for lo, hi in zip(self.box_min_m, self.box_max_m)):
+            raise ConfigError(f"{path}.box_max_m", "must not be below box_min_m")
+
+
+@dataclass(frozen=True, kw_only=True)
 class Boundary:
     fixed_faces: tuple[str, ...] = spec(
         f"faces of the box whose points are held fixed, from {', '.join(FACES)}", ())
     fixed_layers: int = spec("how many lattice layers at each fixed face are held [-]", 3,
                              check=positive)
+    regions: dict[str, Region] = spec("further boundary sets, by name: points in a box with prescribed "
+                                      "velocity components", {})
 
     def validate(self, path):
         for face in self.fixed_faces:
@@ -182,6 +200,10 @@ class Cylinder:
     direction: Vec3 | None = spec("direction of the prescribed motion [-]", None, check=nonzero_vector)
     sdof: Oscillator | None = spec("single-degree-of-freedom oscillator; omit for a rigidly driven cylinder",
                                    None)
+    no_failure_depth_m: float = spec(
+        "bonds of points within this distance of the cylinder's starting surface never break (a "
+        "loading pin or support spreads its load over a contact width the lattice cannot resolve) [m]",
+        0.0, check=non_negative)
 
     def validate(self, path):
         if self.direction is None and (self.speed_m_s > 0 or self.standoff_m is not None):

@@ -1,5 +1,5 @@
-"""Structural failure from a load history (beam tests): peak load, the drop that marks
-failure, the deflection there, and the pre-crack stiffness."""
+"""Structural failure from a load history (beam tests): the crack-initiation load, the
+deflection there, the drop that confirms failure, and the pre-crack stiffness."""
 
 from __future__ import annotations
 
@@ -10,51 +10,58 @@ from .config import Failure
 
 def smooth(values: np.ndarray, window: int) -> np.ndarray:
     """Trailing moving average over `window` rows (the relocation force is spiky step to step)."""
+    values = np.asarray(values, dtype=float)
     if window <= 1 or len(values) == 0:
-        return np.asarray(values, dtype=float)
+        return values
     c = np.cumsum(np.concatenate([[0.0], values]))
-    out = np.empty(len(values))
     k = np.arange(1, len(values) + 1)
     lo = np.maximum(k - window, 0)
-    out[:] = (c[k] - c[lo]) / (k - lo)
-    return out
-
-
-def failure_index(force_s: np.ndarray, broken: np.ndarray, cfg: Failure) -> int | None:
-    """Row of the peak smoothed load, once the load has since fallen below (1 - f) x peak
-    with bonds broken (a drop without broken bonds is a bounce, not a crack)."""
-    if len(force_s) == 0 or broken[-1] <= 0:
-        return None
-    peak = int(np.argmax(force_s))
-    if force_s[peak] <= 0:
-        return None
-    after = force_s[peak:]
-    return peak if after.min() < (1.0 - cfg.load_drop_fraction) * force_s[peak] else None
+    return (c[k] - c[lo]) / (k - lo)
 
 
 def window_rows(cfg: Failure, dt_row_s: float) -> int:
     return max(1, int(round(cfg.smoothing_s / dt_row_s)))
 
 
-def failure_summary(t, force, deflection, broken, cfg: Failure, dt_row_s: float) -> dict:
-    """P_fail_N, deflection_at_fail_m, t_fail_s and stiffness_N_per_m (None where undefined).
+def failed(force_s: np.ndarray, broken: np.ndarray, cfg: Failure) -> bool:
+    """Bonds have broken and the smoothed load has since fallen below (1 - f) x its peak.
+    (A drop without broken bonds is a bounce, not a crack.)"""
+    if len(force_s) == 0 or broken[-1] <= 0:
+        return False
+    peak = int(np.argmax(force_s))
+    return force_s[peak] > 0 and force_s[peak:].min() < (1.0 - cfg.load_drop_fraction) * force_s[peak]
 
-    The stiffness is the least-squares slope of smoothed load against deflection over the rows
-    before the peak where the load lies between 10% and 50% of the peak: past the start-up
-    transient, and before cracking bends the curve over.
+
+def failure_summary(t, force, deflection, broken, cfg: Failure, dt_row_s: float) -> dict:
+    """P_fail_N, deflection_at_fail_m, t_fail_s, stiffness_N_per_m (None where undefined).
+
+    Failure starts at the first broken bond (t_fail); P_fail is the largest smoothed load up
+    to then, which keeps the dynamic spike of the breaking beam out of it. The stiffness is
+    the least-squares slope of smoothed load against deflection over the rows before t_fail
+    where the load lies between 10% and 50% of P_fail: past the start-up transient, before
+    plastic yield and cracking bend the curve over.
     """
-    fs = smooth(np.asarray(force), window_rows(cfg, dt_row_s))
-    i = failure_index(fs, np.asarray(broken), cfg)
-    peak = int(np.argmax(fs)) if len(fs) else 0
-    out = {"failed": i is not None, "P_fail_N": float(fs[peak]) if len(fs) else 0.0,
-           "t_fail_s": float(t[peak]) if i is not None else None,
-           "deflection_at_fail_m": None, "stiffness_N_per_m": None}
-    if deflection is None or len(fs) == 0:
+    t = np.asarray(t)
+    fs = smooth(force, window_rows(cfg, dt_row_s))
+    broken = np.asarray(broken)
+    cracked = np.flatnonzero(broken > 0)
+    is_failed = failed(fs, broken, cfg)
+    end = int(cracked[0]) if len(cracked) else len(fs) - 1
+    out = {"failed": bool(is_failed), "P_fail_N": None, "t_fail_s": None, "deflection_at_fail_m": None,
+           "P_peak_N": float(fs.max()) if len(fs) else 0.0, "stiffness_N_per_m": None}
+    if len(fs) == 0:
         return out
-    d = smooth(np.asarray(deflection), window_rows(cfg, dt_row_s))
-    if i is not None:
+    peak = int(np.argmax(fs[:end + 1]))
+    if is_failed:
+        out["P_fail_N"] = float(fs[peak])
+        out["t_fail_s"] = float(t[end])
+    if deflection is None:
+        return out
+    d = smooth(deflection, window_rows(cfg, dt_row_s))
+    if is_failed:
         out["deflection_at_fail_m"] = float(d[peak])
-    sel = np.flatnonzero((fs[:peak + 1] >= 0.1 * fs[peak]) & (fs[:peak + 1] <= 0.5 * fs[peak]))
+    ref = fs[peak]
+    sel = np.flatnonzero((fs[:end + 1] >= 0.1 * ref) & (fs[:end + 1] <= 0.5 * ref))
     if len(sel) >= 3 and np.ptp(d[sel]) > 0:
         out["stiffness_N_per_m"] = float(np.polyfit(d[sel], fs[sel], 1)[0])
     return out

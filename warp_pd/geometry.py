@@ -32,6 +32,27 @@ def fixed_mask(points: np.ndarray, body: Body, boundary: Boundary) -> np.ndarray
     return mask
 
 
+def boundary_sets(points: np.ndarray, body: Body, boundary: Boundary):
+    """(set index per point, -1 free; velocity per set [m/s]; prescribed-component mask per set).
+
+    Set 0 holds the fixed faces; the regions follow in order. A point in several sets takes
+    the last one's.
+    """
+    index = np.full(len(points), -1, dtype=np.int32)
+    velocity, mask = [], []
+    faces = fixed_mask(points, body, boundary)
+    if faces.any():
+        index[faces] = 0
+        velocity.append((0.0, 0.0, 0.0))
+        mask.append((1.0, 1.0, 1.0))
+    for region in boundary.regions.values():
+        inside = np.all((points >= np.asarray(region.box_min_m)) & (points <= np.asarray(region.box_max_m)), axis=1)
+        index[inside] = len(velocity)
+        velocity.append(region.velocity_m_s)
+        mask.append(tuple(1.0 if c in region.components else 0.0 for c in "xyz"))
+    return index, np.asarray(velocity, dtype=float).reshape(-1, 3), np.asarray(mask, dtype=float).reshape(-1, 3)
+
+
 def unit(v) -> np.ndarray:
     v = np.asarray(v, dtype=float)
     return v / np.linalg.norm(v)

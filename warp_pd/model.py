@@ -11,7 +11,7 @@ import numpy as np
 import warp as wp
 
 from .config import Scenario
-from .geometry import fixed_mask, lattice_points, start_center, unit
+from .geometry import boundary_sets, lattice_points, start_center, unit
 from .kernels.neighbors import build_bond_list
 from .kernels.types import SCALARS, vec3_of
 
@@ -71,7 +71,9 @@ class Model:
     s_yield: float
     bc_index: wp.array | None  # int32 per point: -1 free, else its boundary set
     bc_velocity: wp.array | None  # prescribed velocity per boundary set [m/s]
+    bc_mask: wp.array | None  # per boundary set: 1 for each prescribed velocity component, else 0
     held_host: np.ndarray  # bool per point, in a boundary set
+    unbreakable: wp.array | None  # uint8 per point: 1 where bonds may not break (no-failure zones)
     bodies: Bodies
     probe_names: list[str]
     probe_index: wp.array  # int32 per probe: the watched point
@@ -128,6 +130,22 @@ def _bodies(config: Scenario, points: np.ndarray, device: str) -> Bodies:
                   sdof_body=sdof_body, mass_kg=mass, stiffness_N_m=stiff, damping_N_s_m=damp)
 
 
+def _no_failure_zones(config: Scenario, points: np.ndarray, bodies: Bodies, device: str):
+    """uint8 per point, 1 within `no_failure_depth_m` of a cylinder's starting surface; None if no zones."""
+    depths = [config.cylinders[n].no_failure_depth_m for n in bodies.names]
+    if not any(d > 0 for d in depths):
+        return None
+    mask = np.zeros(len(points), dtype=bool)
+    centers = bodies.center0.numpy()
+    for i, depth in enumerate(depths):
+        if depth > 0:
+            a = bodies.axis_host[i]
+            rel = points - centers[i]
+            radial = np.linalg.norm(rel - np.outer(rel @ a, a), axis=1)
+            mask |= radial - bodies.radius_m[i] <= depth
+    return wp.array(mask.astype(np.uint8), dtype=wp.uint8, device=device)
+
+
 def build_model(config: Scenario, device: str) -> Model:
     """Lay out the lattice, find the bonds and upload everything the kernels need."""
     scalar = SCALARS[config.numerics.precision]
@@ -142,14 +160,20 @@ def build_model(config: Scenario, device: str) -> Model:
     n_bonds = int(count.numpy().sum())
     neighbor_s = time.perf_counter() - t0
 
-    held = fixed_mask(points, body, config.boundary)
-    if held.any():
-        bc_index = wp.array(np.where(held, 0, -1).astype(np.int32), dtype=wp.int32, device=device)
-        bc_velocity = wp.zeros(1, dtype=vec3_of(scalar), device=device)
+    index, set_velocity, set_mask = boundary_sets(points, body, config.boundary)
+    # Held for the stability estimate only where every component is prescribed: freeing a
+    # constrained degree of freedom can only raise omega_max, so this errs on the safe side.
+    full = set_mask.min(axis=1) > 0 if len(set_mask) else np.zeros(0, dtype=bool)
+    held = np.zeros(len(points), dtype=bool) if not len(full) else (index >= 0) & full[np.maximum(index, 0)]
+    if (index >= 0).any():
+        bc_index = wp.array(index, dtype=wp.int32, device=device)
+        bc_velocity = wp.array(set_velocity, dtype=vec3_of(scalar), device=device)
+        bc_mask = wp.array(set_mask, dtype=vec3_of(scalar), device=device)
     else:
-        bc_index = bc_velocity = None
+        bc_index = bc_velocity = bc_mask = None
 
     s0, sc = mat.critical_stretch(body.shape[2] * dx)
+    bodies = _bodies(config, points, device)
     probe_names = list(config.probes)
     probe_idx = [int(np.argmin(((points - np.asarray(p.point_m)) ** 2).sum(axis=1))) for p in config.probes.values()]
     probe_dir = np.asarray([unit(p.direction) for p in config.probes.values()]).reshape(-1, 3)
@@ -164,8 +188,9 @@ def build_model(config: Scenario, device: str) -> Model:
         c0=micromodulus_scale(config), inv_delta2=1.0 / delta**2,
         parabolic=body.micromodulus == "parabolic", plastic=mat.plastic, damage=mat.damage,
         compressive_failure=mat.damage and math.isfinite(sc), s0=s0, sc=sc, s_yield=mat.yield_stretch,
-        bc_index=bc_index, bc_velocity=bc_velocity, held_host=held,
-        bodies=_bodies(config, points, device), probe_names=probe_names,
+        bc_index=bc_index, bc_velocity=bc_velocity, bc_mask=bc_mask, held_host=held,
+        unbreakable=_no_failure_zones(config, points, bodies, device),
+        bodies=bodies, probe_names=probe_names,
         probe_index=wp.array(np.asarray(probe_idx, dtype=np.int32), dtype=wp.int32, device=device),
         probe_direction=wp.array(probe_dir, dtype=wp.vec3d, device=device), dt_s=config.time.dt_s,
         series_every_steps=config.output.series_every_steps, neighbor_build_s=neighbor_s,

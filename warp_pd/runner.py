@@ -20,7 +20,7 @@ from .errors import InstabilityDetected, WarpPdError
 from .io import vtk_writer
 from .io.hdf5_writer import SeriesWriter
 from .io.summary import format_table, load_statistics, write_json_atomic
-from .failure import failure_index, failure_summary, smooth, window_rows
+from .failure import failed, failure_summary, smooth, window_rows
 from .model import Model, build_model
 from .progress import Progress
 from .series import SeriesLayout
@@ -189,7 +189,7 @@ class Run:
         force = cols[f"{f.cylinder}/force"]
         dt_row = self.model.dt_s * self.sched.every
         broken = cols[f"{self.config.body.name}/broken_bonds"]
-        return failure_index(smooth(force, window_rows(f, dt_row)), broken, f) is not None
+        return failed(smooth(force, window_rows(f, dt_row)), broken, f)
 
     def _snapshot(self, snaps, step: int) -> None:
         if snaps is None:

@@ -1,0 +1,101 @@
+"""Load-rate and resolution study of the three-point bending beam.
+
+    python benchmarks/beam_study.py --device cuda --rates 1,5,10,20,50 --heights 10 \
+        --resolution-rate 10 --resolution-heights 5,10,20 --out runs/beam_study
+
+Each case is an ordinary run of the built-in `three_point_bending` scenario with `--set`
+overrides: the pin speed as a multiple of the test's 0.763 mm/s, and the lattice as a number
+of points through the 70 mm height (the length takes the odd point count nearest 0.65 m, so a
+plane of points lies at mid-span; supports, pin, probe and symmetry plane follow; dt scales
+with dx, keeping the same fraction of the stable limit). Prints a Markdown table, with beam
+theory beside the PD results.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from warp_pd.config import load_scenario
+from warp_pd.runner import RunOptions, run_scenario
+
+TEST_SPEED = 0.763e-3  # [m/s]
+E, H, B, SPAN = 6.81e9, 0.07, 0.07, 0.6
+
+
+def beam_overrides(height_points: int, rate: float) -> list[str]:
+    dx = H / height_points
+    nx = int(round(0.65 / dx))
+    if nx % 2 == 0:
+        nx += -1 if abs((nx - 1) * dx - 0.65) <= abs((nx + 1) * dx - 0.65) else 1
+    mid = 0.5 * nx * dx
+    r = 0.01
+    return [f"body.spacing_m={dx!r}", f"body.points=[{nx}, {height_points}, {height_points}]",
+            f"cylinders.pin.center_m=[{mid!r}, {B / 2!r}, {H + 2 * r!r}]",
+            f"cylinders.support_left.center_m=[{mid - SPAN / 2!r}, {B / 2!r}, {-r!r}]",
+            f"cylinders.support_right.center_m=[{mid + SPAN / 2!r}, {B / 2!r}, {-r!r}]",
+            f"probes.midspan_deflection.point_m=[{mid!r}, {B / 2!r}, 0.0]",
+            f"boundary.regions.symmetry.box_min_m=[{mid - 0.1 * dx!r}, -1.0, -1.0]",
+            f"boundary.regions.symmetry.box_max_m=[{mid + 0.1 * dx!r}, 1.0, 1.0]",
+            f"time.dt_s={2.5e-6 * dx / 0.007!r}", f"time.duration_s={1.0 / rate!r}",
+            f"cylinders.pin.speed_m_s={rate * TEST_SPEED!r}", "output.snapshot_interval_s=0.0",
+            f"output.flush_interval_s={0.005 / rate!r}"]
+
+
+def theory():
+    """Failure load 2 sigma b h^2 / (3 L) and Timoshenko stiffness (kappa = 5/6, nu = 1/4)."""
+    inertia = B * H**3 / 12
+    k = 1.0 / (SPAN**3 / (48 * E * inertia) + SPAN / (4 * (5 / 6) * (E / 2.5) * B * H))
+    sigma_t = load_scenario("three_point_bending").config.material.tensile_strength_from_flexural(H)
+    return {"P_sigma_t_N": 2 * sigma_t * B * H**2 / (3 * SPAN), "P_sigma_f_N": 2 * 2.5e6 * B * H**2 / (3 * SPAN),
+            "k_N_per_m": k, "k_bending_only_N_per_m": 48 * E * inertia / SPAN**3}
+
+
+def run_case(height_points, rate, device, out: Path) -> dict:
+    case = out / f"h{height_points}_rate{rate:g}"
+    if (case / "summary.json").is_file():
+        return json.loads((case / "summary.json").read_text())
+    loaded = load_scenario("three_point_bending", beam_overrides(height_points, rate))
+    return run_scenario(loaded, RunOptions(device=device, out_dir=case, quiet=True))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--device", default="cpu")
+    ap.add_argument("--rates", default="1,5,10,20,50")
+    ap.add_argument("--heights", default="10", help="points through the height for the rate study")
+    ap.add_argument("--resolution-rate", type=float, default=10.0)
+    ap.add_argument("--resolution-heights", default="5,10,20")
+    ap.add_argument("--out", default="runs/beam_study")
+    args = ap.parse_args()
+    out = Path(args.out)
+    th = theory()
+    cases = [(int(h), float(r)) for h in args.heights.split(",") for r in args.rates.split(",")]
+    cases += [(int(h), args.resolution_rate) for h in args.resolution_heights.split(",")]
+    rows = []
+    for h, r in dict.fromkeys(cases):
+        s = run_case(h, r, args.device, out)
+        rows.append((h, r, s))
+        print(f"done: {h} points through the height, {r:g}x speed", flush=True)
+    print(f"\nbeam theory: P(sigma_t) = {th['P_sigma_t_N']:.1f} N, P(sigma_f) = {th['P_sigma_f_N']:.1f} N, "
+          f"k = {th['k_N_per_m']:.4g} N/m with shear ({th['k_bending_only_N_per_m']:.4g} bending only)\n")
+    print("| points through h | pin speed | points | steps | P_fail [N] | P/P(sigma_t) | deflection at fail [mm] "
+          "| t_fail [s] | k [N/m] | k/k_theory | wall [s] | device |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    pt, kt = th["P_sigma_t_N"], th["k_N_per_m"]
+
+    def fmt(x, spec):
+        return "-" if x is None else format(x, spec)
+
+    for h, r, s in rows:
+        p, k, d = s.get("P_fail_N"), s.get("stiffness_N_per_m"), s.get("deflection_at_fail_m")
+        cells = [str(h), f"{r:g}x", str(s["particles"]), str(s["steps"]), fmt(p, ".1f"),
+                 fmt(None if p is None else p / pt, ".3f"), fmt(None if d is None else d * 1e3, ".4f"),
+                 fmt(s.get("t_fail_s"), ".4f"), fmt(k, ".4g"), fmt(None if k is None else k / kt, ".3f"),
+                 f"{s['wall_s']:.1f}", s["device_name"]]
+        print("| " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main()

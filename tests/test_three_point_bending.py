@@ -1,0 +1,109 @@
+"""The beam validation case: geometry, Eq 21-22, the pin's reported force, and pre-crack
+stiffness of a coarse beam against beam theory."""
+
+import math
+
+import numpy as np
+import pytest
+
+from warp_pd.config import load_scenario
+from warp_pd.model import build_model
+
+E, RHO = 6.81e9, 896.977
+
+
+def test_scenario_builds_as_specified(device):
+    cfg = load_scenario("three_point_bending").config
+    model = build_model(cfg, device)
+    assert cfg.body.shape == (93, 10, 10) and model.n_points == 9300
+    assert cfg.body.dx == pytest.approx(0.007)
+    b = model.bodies
+    centers = dict(zip(b.names, b.center0.numpy()))
+    span = centers["support_right"][0] - centers["support_left"][0]
+    assert span == pytest.approx(0.6, abs=1e-12)
+    mid = 0.5 * (model.x0_host[:, 0].min() + model.x0_host[:, 0].max())
+    assert centers["pin"][0] == pytest.approx(mid) and centers["pin"][2] > model.x0_host[:, 2].max()
+    assert centers["support_left"][2] < model.x0_host[:, 2].min()
+    # every cylinder starts touching the beam (standoff 1 nm): no gap to close, no impact
+    for name, r in zip(b.names, b.radius_m):
+        rel = model.x0_host - centers[name]
+        d = np.hypot(rel[:, 0], rel[:, 2]) - r
+        assert d.min() == pytest.approx(1e-9, abs=1e-12)
+    pin = cfg.cylinders["pin"]
+    assert pin.speed_m_s == pytest.approx(0.763e-3 * SPEED_FACTOR) and pin.direction == (0.0, 0.0, -1.0)
+    assert b.load_direction_host[b.names.index("pin")].tolist() == [0.0, 0.0, 1.0]  # reaction, upwards
+
+
+SPEED_FACTOR = 1  # the scenario's default pin speed over the test's 0.763 mm/s
+
+
+def test_tensile_strength_from_eq21_22():
+    cfg = load_scenario("three_point_bending").config
+    h = cfg.body.shape[2] * cfg.body.dx
+    sigma_t = cfg.material.tensile_strength_from_flexural(h)
+    assert round(sigma_t / 1e6, 2) == 2.31  # the paper's 2.31 MPa
+    s0, sc = cfg.material.critical_stretch(h)
+    assert s0 == pytest.approx(sigma_t / E) and sc == pytest.approx(-4 * s0)
+
+
+# The coarse beam: 47 x 5 x 5 points at dx = 14 mm (the same span, supports and pin).
+COARSE = ["body.spacing_m=0.014", "body.points=[47, 5, 5]", "cylinders.pin.center_m=[0.329, 0.035, 0.08]",
+          "cylinders.support_left.center_m=[0.029, 0.035, -0.01]",
+          "cylinders.support_right.center_m=[0.629, 0.035, -0.01]",
+          "probes.midspan_deflection.point_m=[0.329, 0.035, 0.0]",
+          "boundary.regions.symmetry.box_min_m=[0.325, -1.0, -1.0]",
+          "boundary.regions.symmetry.box_max_m=[0.333, 1.0, 1.0]",
+          "time.dt_s=5e-6", "output.snapshot_interval_s=0.0", "output.flush_interval_s=0.002"]
+
+
+def timoshenko_stiffness(L=0.6, b=0.07, h=0.07):
+    """P/delta of a simply supported beam under a mid-span load, with the shear term:
+    delta = P L^3 / (48 E I) + P L / (4 kappa G A), kappa = 5/6, G = E / (2 (1 + 1/4))."""
+    inertia = b * h**3 / 12
+    shear = 4 * (5 / 6) * (E / 2.5) * b * h
+    return 1.0 / (L**3 / (48 * E * inertia) + L / shear)
+
+
+@pytest.fixture(scope="module")
+def coarse_elastic_run(tmp_path_factory):
+    from warp_pd.runner import RunOptions, run_scenario, with_duration
+
+    from .conftest import DEVICES
+
+    # Elastic (no yield, no failure) and at 20x the test speed: 0.15 mm of pin travel in 10 ms,
+    # a few periods of the beam's first mode (~240 Hz), which the fit over the window averages out.
+    loaded = load_scenario("three_point_bending", COARSE + [
+        "material.yield_strength_Pa=1e12", "material.flexural_strength_Pa=1e12",
+        f"cylinders.pin.speed_m_s={20 * 0.763e-3}"])
+    out = tmp_path_factory.mktemp("beam")
+    return run_scenario(with_duration(loaded, 0.01), RunOptions(device=DEVICES[0], out_dir=out / "run", quiet=True))
+
+
+def test_pin_force_is_the_summed_contact_force(coarse_elastic_run):
+    import h5py
+
+    with h5py.File(f"{coarse_elastic_run['run_dir']}/results.h5") as f:
+        pin, left, right = f["pin/force"][:], f["support_left/force"][:], f["support_right/force"][:]
+        contacts = f["pin/contacts"][:]
+    assert pin.max() > 0 and contacts.max() > 0
+    # The pin's load is the sum of Eq 15 over the points it relocated; with no other load on the
+    # beam, momentum balance over the run makes the two supports carry it on average:
+    # |mean(pin) - mean(left + right)| is the beam's mean momentum change, small against it.
+    assert abs(pin.mean() - (left + right).mean()) < 0.1 * pin.mean()
+
+
+def test_coarse_beam_stiffness_against_beam_theory(coarse_elastic_run):
+    import h5py
+
+    from warp_pd.failure import smooth
+
+    with h5py.File(f"{coarse_elastic_run['run_dir']}/results.h5") as f:
+        force = smooth(f["pin/force"][:], 40)
+        deflection = smooth(f["beam/midspan_deflection"][:], 40)
+    k = np.polyfit(deflection[400:], force[400:], 1)[0]
+    ratio = k / timoshenko_stiffness()
+    # The PD beam is softer than beam theory on a coarse lattice; the resolution study in
+    # docs/results.md gives k/k_theory = COARSE_RATIO at 5 points through the height, rising with
+    # resolution. The band allows the dynamic loading's scatter around that value.
+    print('k/k_theory', ratio)
+    assert 0.7 < ratio < 0.95
