@@ -95,3 +95,15 @@ def test_stored_text_reproduces_overridden_scenario():
     again = load_scenario_text(loaded.text, "stored")
     assert again.config == loaded.config
     assert again.config.cylinders["structure"].diameter_m == 1.6 and again.config.body.shape == (90, 90, 4)
+
+
+def test_unavailable_device_is_refused(tmp_path):
+    import warp as wp
+
+    if wp.is_cuda_available():
+        pytest.skip("a CUDA device is present")
+    path = tmp_path / "good.toml"
+    path.write_text(GOOD)
+    result = run_cli("scenario", str(path), "--device", "cuda", "--out", str(tmp_path / "run"))
+    assert result.returncode == 2 and "not available" in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "run").exists()

@@ -81,3 +81,14 @@ def test_stats_command_reproduces_the_summary(runs, device):
     last = result.output.strip().splitlines()[-1].strip("|").split("|")
     assert float(last[0]) == pytest.approx(DURATION - 1e-4)
     assert float(last[2]) == pytest.approx(summary["F_mean_N"], rel=1e-3)  # 4 significant digits
+
+
+def test_plot_writes_the_ice_figures(runs, device):
+    from pathlib import Path
+
+    from warp_pd.plots import plot_run
+
+    written = plot_run(Path(runs[device][0]["run_dir"]))
+    assert sorted(p.name for p in written) == ["ice_force.png", "structure_acceleration.png",
+                                               "structure_displacement.png"]
+    assert all(p.stat().st_size > 10_000 for p in written)

@@ -107,3 +107,36 @@ def test_coarse_beam_stiffness_against_beam_theory(coarse_elastic_run):
     # resolution. The band allows the dynamic loading's scatter around that value.
     print('k/k_theory', ratio)
     assert 0.7 < ratio < 0.95
+
+
+def test_pin_force_is_the_sum_of_its_points_momentum_change(device):
+    from warp_pd.solver import step
+    from warp_pd.state import new_state
+
+    cfg = load_scenario("three_point_bending", COARSE + [f"cylinders.pin.speed_m_s={20 * 0.763e-3}"]).config
+    model = build_model(cfg, device)
+    state = new_state(model, 1)
+    mass = RHO * model.volume_m3
+    pin = model.bodies.names.index("pin")
+    top = model.x0_host[:, 2] > 0.035  # the pin touches only the upper half
+    for _ in range(30):
+        v_before = state.v.numpy().copy()
+        step(model, state)
+        predicted = v_before + state.acc.numpy() * cfg.time.dt_s
+        # Eq 15-16: F = -sum_k rho V (v_corrected - v_predicted) / dt over the pin's points, along
+        # z (in x the symmetry plane also resets velocities, which is no contact force)
+        expected = -(mass * (state.v.numpy() - predicted))[top].sum(axis=0) / cfg.time.dt_s
+        assert state.body_force.numpy()[pin][2] == pytest.approx(expected[2], rel=1e-4, abs=1e-6)
+    assert state.contacts.numpy()[pin] > 0
+
+
+def test_plot_writes_the_beam_figures(coarse_elastic_run):
+    from typer.testing import CliRunner
+
+    from warp_pd.cli import app
+
+    result = CliRunner().invoke(app, ["plot", coarse_elastic_run["run_dir"]])
+    assert result.exit_code == 0, result.output
+    for name in ["load_deflection.png", "deflection_time.png"]:
+        png = f"{coarse_elastic_run['run_dir']}/plots/{name}"
+        assert open(png, "rb").read(8) == b"\x89PNG\r\n\x1a\n"

@@ -28,6 +28,7 @@ def scenario(
     set_: List[str] = typer.Option([], "--set", help="override a field: section.key=value (TOML value)"),
     quiet: bool = typer.Option(False, help="no progress bar or report"),
     dry_run: bool = typer.Option(False, help="build, check and estimate the cost, then stop"),
+    plot_: bool = typer.Option(False, "--plot", help="write the run's figures into RUN_DIR/plots/ at the end"),
 ):
     """Run a scenario and write results.h5, VTK snapshots and summary.json."""
     from .config import load_scenario
@@ -35,7 +36,13 @@ def scenario(
 
     try:
         loaded = with_duration(load_scenario(name, list(set_)), duration)
-        run_scenario(loaded, RunOptions(device=device, out_dir=out, quiet=quiet, dry_run=dry_run))
+        summary = run_scenario(loaded, RunOptions(device=device, out_dir=out, quiet=quiet, dry_run=dry_run))
+        if plot_ and summary is not None:
+            from .plots import plot_run
+
+            for path in plot_run(Path(summary["run_dir"])):
+                if not quiet:
+                    typer.echo(f"figure: {path}")
     except WarpPdError as err:
         _fail(err)
     except KeyboardInterrupt:
