@@ -256,7 +256,7 @@ class Output:
     flush_interval_s: float = spec("simulated time between flushes of results.h5 [s]", 0.1, check=positive)
     snapshot_interval_s: float = spec("simulated time between VTK snapshots [s]; 0 for none", 0.5,
                                       check=non_negative)
-    structure: str | None = spec("name of the cylinder whose load and motion go to /structure; "
+    structure: str | None = spec("name of the cylinder whose load statistics the summary reports; "
                                  "default: the one with an oscillator, else the first", None)
 
 
