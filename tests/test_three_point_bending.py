@@ -1,7 +1,6 @@
 """The beam validation case: geometry, Eq 21-22, the pin's reported force, and pre-crack
 stiffness of a coarse beam against beam theory."""
 
-import math
 
 import numpy as np
 import pytest

@@ -70,6 +70,16 @@ def plot_run(run_dir: Path) -> list[Path]:
     return written
 
 
+def _finish(plt, figure, ax, xlabel, ylabel, title, path) -> None:
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title)
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+
+
 def _datasets(f) -> list[str]:
     names = []
     f.visititems(lambda n, o: names.append(n) if hasattr(o, "shape") else None)
@@ -89,21 +99,11 @@ def _beam_plots(plt, out: Path, config, data, t) -> list[Path]:
     if summary.get("deflection_at_fail_m") is not None:
         ax.plot(summary["deflection_at_fail_m"] * 1e3, summary["P_fail_N"], "rv",
                 label=f"failure: {summary['P_fail_N']:.4g} N")
-    ax.set_xlabel("mid-span deflection [mm]")
-    ax.set_ylabel("load on the pin [N]")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(f"{config.scenario.name}: load against deflection")
-    figure.savefig(out / "load_deflection.png", dpi=120)
-    plt.close(figure)
+    _finish(plt, figure, ax, "mid-span deflection [mm]", "load on the pin [N]",
+            f"{config.scenario.name}: load against deflection", out / "load_deflection.png")
     figure, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
     ax.plot(t, deflection * 1e3, lw=0.8, label="mid-span deflection")
     ax.plot(t, data[f"{fcfg.cylinder}/displacement"] * 1e3, lw=0.8, ls="--", label="pin travel")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("deflection [mm]")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(f"{config.scenario.name}: deflection against time")
-    figure.savefig(out / "deflection_time.png", dpi=120)
-    plt.close(figure)
+    _finish(plt, figure, ax, "time [s]", "deflection [mm]", f"{config.scenario.name}: deflection against time",
+            out / "deflection_time.png")
     return [out / "load_deflection.png", out / "deflection_time.png"]
