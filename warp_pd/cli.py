@@ -16,7 +16,7 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
 
 def _fail(err: Exception) -> None:
     typer.echo(f"error: {err}", err=True)
-    raise typer.Exit(code=2)
+    raise typer.Exit(code=getattr(err, "exit_code", 2))
 
 
 @app.command()
@@ -29,6 +29,8 @@ def scenario(
     quiet: bool = typer.Option(False, help="no progress bar or report"),
     dry_run: bool = typer.Option(False, help="build, check and estimate the cost, then stop"),
     plot_: bool = typer.Option(False, "--plot", help="write the run's figures into RUN_DIR/plots/ at the end"),
+    checkpoint_every: Optional[float] = typer.Option(
+        None, help="wall-clock seconds between checkpoints (overrides output.checkpoint_every_s)"),
 ):
     """Run a scenario and write results.h5, VTK snapshots and summary.json."""
     from .config import load_scenario
@@ -36,7 +38,8 @@ def scenario(
 
     try:
         loaded = with_duration(load_scenario(name, list(set_)), duration)
-        summary = run_scenario(loaded, RunOptions(device=device, out_dir=out, quiet=quiet, dry_run=dry_run))
+        summary = run_scenario(loaded, RunOptions(device=device, out_dir=out, quiet=quiet, dry_run=dry_run,
+                                                  checkpoint_every_s=checkpoint_every))
         if plot_ and summary is not None:
             from .plots import plot_run
 
@@ -48,6 +51,27 @@ def scenario(
     except KeyboardInterrupt:
         typer.echo("interrupted: results.h5 holds the steps up to the last flush; no summary was written",
                    err=True)
+        raise typer.Exit(code=130)
+
+
+@app.command()
+def resume(
+    run_dir: Path = typer.Argument(..., help="the directory of an interrupted run"),
+    device: str = typer.Option("cpu", help="cpu, cuda or cuda:N"),
+    force: bool = typer.Option(False, help="resume even if the scenario or warp-pd version changed"),
+    quiet: bool = typer.Option(False, help="no progress bar or report"),
+    checkpoint_every: Optional[float] = typer.Option(None, help="wall-clock seconds between checkpoints"),
+):
+    """Continue an interrupted run from its last checkpoint to its planned end."""
+    from .resume import resume_run
+    from .runner import RunOptions
+
+    try:
+        resume_run(run_dir, RunOptions(device=device, quiet=quiet, checkpoint_every_s=checkpoint_every), force)
+    except WarpPdError as err:
+        _fail(err)
+    except KeyboardInterrupt:
+        typer.echo("interrupted", err=True)
         raise typer.Exit(code=130)
 
 

@@ -256,6 +256,8 @@ class Output:
     flush_interval_s: float = spec("simulated time between flushes of results.h5 [s]", 0.1, check=positive)
     snapshot_interval_s: float = spec("simulated time between VTK snapshots [s]; 0 for none", 0.5,
                                       check=non_negative)
+    checkpoint_every_s: float = spec("wall-clock seconds between checkpoints (checkpoint.h5); 0 for none "
+                                     "(an interrupted run still writes one)", 0.0, check=non_negative)
     structure: str | None = spec("name of the cylinder whose load statistics the summary reports; "
                                  "default: the one with an oscillator, else the first", None)
 

@@ -19,3 +19,9 @@ class StabilityError(WarpPdError):
 
 class InstabilityDetected(WarpPdError):
     """The run produced non-finite values."""
+
+
+class Interrupted(WarpPdError):
+    """The run was stopped by a signal after writing a checkpoint."""
+
+    exit_code = 3

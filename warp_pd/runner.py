@@ -16,14 +16,16 @@ import warp as wp
 
 from . import __version__
 from .config import LoadedScenario, Scenario, load_scenario_text
-from .errors import InstabilityDetected, WarpPdError
+from .errors import InstabilityDetected, Interrupted, WarpPdError
 from .io import vtk_writer
+from .io.checkpoint import write_checkpoint
 from .io.hdf5_writer import SeriesWriter
 from .io.summary import format_table, load_statistics, write_json_atomic
 from .failure import failed, failure_summary, smooth, window_rows
 from .model import Model, build_model
 from .progress import Progress
 from .series import SeriesLayout
+from .signals import StopRequest
 from .solver import Stepper
 from .stability import StableSteps, check_time_step, stable_steps
 from .state import State, new_state
@@ -36,6 +38,7 @@ class RunOptions:
     quiet: bool = False
     dry_run: bool = False
     runs_root: Path = Path("runs")
+    checkpoint_every_s: float | None = None  # wall seconds; None: the scenario's output.checkpoint_every_s
 
 
 @dataclass(frozen=True)
@@ -124,6 +127,11 @@ def _say(options: RunOptions, text: str) -> None:
         print(text, file=sys.stderr, flush=True)
 
 
+def warn(text: str) -> None:
+    """Warnings go to stderr even with --quiet."""
+    print(f"warning: {text}", file=sys.stderr, flush=True)
+
+
 class Run:
     """One run of a scenario, from a validated config to its output directory."""
 
@@ -139,7 +147,9 @@ class Run:
         self.stepper = Stepper(self.model, self.state, self.sched.block)
         self.structure = self.config.structure_name
         self.layout = SeriesLayout(self.model)
-        self.rows: list[np.ndarray] = []
+        self.columns: dict[str, list[np.ndarray]] = {name: [] for name in self.layout.units()}
+        every = options.checkpoint_every_s
+        self.checkpoint_every_s = self.config.output.checkpoint_every_s if every is None else every
 
     # ----- reporting -------------------------------------------------------------------------
     def cost_report(self, step_s: float) -> str:
@@ -174,12 +184,13 @@ class Run:
             return
         first = ((start + every - 1) // every) % self.state.history.shape[0]
         rows = self.state.history.numpy()[first:first + count].copy()  # on the CPU numpy() is a view
-        self.rows.append(rows)
-        writer.append(self.layout.columns(rows))
+        cols = self.layout.columns(rows)
+        for name, values in cols.items():
+            self.columns[name].append(values)
+        writer.append(cols)
 
     def _all_columns(self) -> dict[str, np.ndarray]:
-        rows = np.concatenate(self.rows) if self.rows else np.zeros((0, self.state.history.shape[1]))
-        return self.layout.columns(rows)
+        return {name: np.concatenate(parts) if parts else np.zeros(0) for name, parts in self.columns.items()}
 
     def _failed(self) -> bool:
         f = self.config.failure
@@ -211,7 +222,21 @@ class Run:
                 "The results written so far stay readable; no summary was written.")
 
     # ----- the loop --------------------------------------------------------------------------
+    def _snapshot_writer(self, out: Path, start_index: int = 0):
+        if not self.sched.snapshot_steps:
+            return None
+        if not vtk_writer.available():
+            warn("pyvista is not installed; VTK snapshots are skipped")
+            return None
+        b = self.model.bodies
+        directory = out / "snapshots"
+        return vtk_writer.SnapshotWriter(
+            directory, self.config.body.name, [(n, b.radius_m[i], b.axis_host[i]) for i, n in enumerate(b.names)],
+            (self.model.x0_host.min(axis=0), self.model.x0_host.max(axis=0)), start_index=start_index,
+            entries=vtk_writer.SnapshotWriter.read_entries(directory, start_index))
+
     def execute(self) -> dict | None:
+        """A fresh run into a new output directory."""
         opts = self.options
         step_s = estimate_step_time(self.model, self.state, self.stepper)
         _say(opts, self.cost_report(step_s))
@@ -221,29 +246,49 @@ class Run:
         out.mkdir(parents=True, exist_ok=True)
         (out / "scenario.toml").write_text(self.loaded.text)
         writer = SeriesWriter(out / "results.h5", self.layout.units(), self._attrs())
-        snaps = None
-        if self.sched.snapshot_steps:
-            if vtk_writer.available():
-                b = self.model.bodies
-                snaps = vtk_writer.SnapshotWriter(
-                    out / "snapshots", self.config.body.name,
-                    [(n, b.radius_m[i], b.axis_host[i]) for i, n in enumerate(b.names)],
-                    (self.model.x0_host.min(axis=0), self.model.x0_host.max(axis=0)))
-            else:
-                _say(opts, "warning: pyvista is not installed; VTK snapshots are skipped")
-        s = self.sched
+        snaps = self._snapshot_writer(out)
+        self._snapshot(snaps, 0)
+        return self._loop(out, writer, snaps, 0, 0.0)
+
+    def continue_from(self, out: Path, arrays: dict[str, np.ndarray], attrs: dict) -> dict:
+        """Go on with a run from a checkpoint's arrays, to its planned end."""
+        for name, arr in self.state.arrays().items():
+            if name not in arrays or arrays[name].shape != arr.numpy().shape:
+                raise WarpPdError(f"the checkpoint's {name} does not fit this model; was the scenario changed?")
+            arr.assign(arrays[name])
+        start = int(attrs["step"])
+        rows = -(-start // self.sched.every)
+        writer = SeriesWriter(out / "results.h5", self.layout.units(),
+                              {"resumed_at": _dt.datetime.now().isoformat(timespec="seconds")}, keep_rows=rows)
+        self.columns = {name: [values] for name, values in writer.read(self.layout.units()).items()}
+        snaps = self._snapshot_writer(out, int(attrs["snapshot_index"]))
+        _say(self.options, f"resuming {out} at step {start:,} of {self.sched.n_steps:,} "
+                           f"(t = {start * self.model.dt_s:.6g} s)")
+        return self._loop(out, writer, snaps, start, float(attrs["wall_s"]))
+
+    def _checkpoint(self, out: Path, step: int, snaps, wall_s: float) -> None:
+        attrs = {"step": step, "snapshot_index": snaps.index if snaps is not None else 0, "wall_s": wall_s,
+                 "scenario_toml": self.loaded.text, "scenario_source": self.loaded.source,
+                 "device": self.model.device, "particles": self.model.n_points,
+                 "written_at": _dt.datetime.now().isoformat(timespec="seconds"), **_versions()}
+        write_checkpoint(out, {k: a.numpy() for k, a in self.state.arrays().items()}, attrs)
+
+    def _loop(self, out: Path, writer: SeriesWriter, snaps, start: int, wall_before: float) -> dict:
+        opts, s = self.options, self.sched
         t_start = time.perf_counter()
-        done, flushed = 0, 0
+        last_checkpoint = t_start
+        done = flushed = start
+        stop = StopRequest()
         try:
-            self._snapshot(snaps, 0)
-            with Progress(s.n_steps, enabled=not opts.quiet) as bar:
+            with stop, Progress(s.n_steps, enabled=not opts.quiet) as bar:
                 while done < s.n_steps:
-                    stops = [s.n_steps, (done // s.flush_steps + 1) * s.flush_steps]
+                    # Stop at the next trigger, and at least every block so a signal is seen soon.
+                    nxt = [s.n_steps, (done // s.flush_steps + 1) * s.flush_steps, done + s.block]
                     if s.snapshot_steps:
-                        stops.append((done // s.snapshot_steps + 1) * s.snapshot_steps)
-                    stop = min(stops)
-                    self.stepper.run(stop - done)
-                    done = stop
+                        nxt.append((done // s.snapshot_steps + 1) * s.snapshot_steps)
+                    target = min(nxt)
+                    self.stepper.run(target - done)
+                    done = target
                     if done % s.flush_steps == 0 or done == s.n_steps:
                         self._flush(writer, flushed, done)
                         flushed = done
@@ -251,13 +296,29 @@ class Run:
                         if self._failed():
                             _say(opts, f"failure detected: stopping at t = {done * self.model.dt_s:.6g} s")
                             break
+                        now = time.perf_counter()
+                        if self.checkpoint_every_s and now - last_checkpoint >= self.checkpoint_every_s:
+                            self._checkpoint(out, done, snaps, wall_before + now - t_start)
+                            last_checkpoint = now
                     if s.snapshot_steps and done % s.snapshot_steps == 0:
                         self._snapshot(snaps, done)
                     bar.update(done)
+                    if stop.raised:
+                        self._flush(writer, flushed, done)
+                        flushed = done
+                        self._checkpoint(out, done, snaps, wall_before + time.perf_counter() - t_start)
+                        raise Interrupted(
+                            f"stopped by {stop.signal_name} at step {done:,} of {s.n_steps:,} "
+                            f"(t = {done * self.model.dt_s:.6g} s); the state is saved in {out / 'checkpoint.h5'}. "
+                            f"Go on with: warp-pd resume {out}")
             wp.synchronize_device(self.model.device)
-            wall = time.perf_counter() - t_start
+            wall = wall_before + time.perf_counter() - t_start
             summary = self._summary(wall, out, done)
             writer.set_attrs(finished=True, wall_s=wall)
+            if self.checkpoint_every_s:
+                self._checkpoint(out, done, snaps, wall)
+        except Interrupted:
+            raise
         except BaseException:
             self._flush(writer, flushed, done)  # keep what the device computed since the last flush
             raise

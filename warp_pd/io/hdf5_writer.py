@@ -21,9 +21,20 @@ def open_results(path):
 
 
 class SeriesWriter:
-    def __init__(self, path, units: dict[str, tuple[str, str]], attrs: dict):
-        """Create the file with one empty, growable dataset per `units` entry (path -> unit, doc)."""
+    def __init__(self, path, units: dict[str, tuple[str, str]], attrs: dict, keep_rows: int | None = None):
+        """Create the file with one empty, growable dataset per `units` entry (path -> unit, doc).
+
+        With `keep_rows`, reopen an existing file instead and cut every dataset back to its
+        first `keep_rows` rows (a resumed run drops what came after its checkpoint)."""
         self.path = path
+        if keep_rows is not None:
+            with h5py.File(path, "a", libver="latest") as f:
+                for name in units:
+                    f[name].resize((keep_rows,))
+                for key, value in attrs.items():
+                    f.attrs[key] = value
+                f.attrs.pop("finished", None)
+            return
         with h5py.File(path, "w", libver="latest") as f:
             for key, value in attrs.items():
                 f.attrs[key] = value
@@ -46,6 +57,10 @@ class SeriesWriter:
                 ds.resize((n + len(values),))
                 ds[n:] = values
             f.flush()
+
+    def read(self, names) -> dict[str, np.ndarray]:
+        with h5py.File(self.path, "r") as f:
+            return {n: f[n][:] for n in names}
 
     def set_attrs(self, **attrs) -> None:
         with h5py.File(self.path, "a", libver="latest") as f:

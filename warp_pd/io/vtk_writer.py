@@ -24,7 +24,8 @@ def available() -> bool:
 
 class SnapshotWriter:
     def __init__(self, directory: Path, body_name: str, cylinders: list[tuple[str, float, np.ndarray]],
-                 extent_m: tuple[np.ndarray, np.ndarray], start_index: int = 0):
+                 extent_m: tuple[np.ndarray, np.ndarray], start_index: int = 0,
+                 entries: list[tuple[float, int, str]] | None = None):
         self.dir = Path(directory)
         self.dir.mkdir(parents=True, exist_ok=True)
         self.body = body_name
@@ -32,7 +33,7 @@ class SnapshotWriter:
         lo, hi = extent_m
         self.height = float(np.max(hi - lo)) * 1.2 + 1e-3
         self.mid = 0.5 * (np.asarray(lo) + np.asarray(hi))
-        self.entries: list[tuple[float, int, str]] = []
+        self.entries: list[tuple[float, int, str]] = list(entries or [])
         self.index = start_index
 
     def write(self, time_s: float, x0, u, v, damage, broken, centers) -> None:
@@ -56,6 +57,20 @@ class SnapshotWriter:
             self.entries.append((time_s, part, cfile))
         self.index += 1
         self._write_collection()
+
+    @staticmethod
+    def read_entries(directory: Path, before_index: int) -> list[tuple[float, int, str]]:
+        """The collection's entries for snapshots numbered below `before_index` (for a resume)."""
+        import re
+
+        path = Path(directory) / "series.pvd"
+        if not path.is_file():
+            return []
+        entries = []
+        for t, part, name in re.findall(r'timestep="([^"]+)" group="" part="(\d+)" file="([^"]+)"', path.read_text()):
+            if int(name.rsplit("_", 1)[1].split(".")[0]) < before_index:
+                entries.append((float(t), int(part), name))
+        return entries
 
     def _write_collection(self) -> None:
         lines = ['<?xml version="1.0"?>',

@@ -1,0 +1,132 @@
+"""Checkpoints and resume: a run killed (SIGKILL) or stopped (SIGTERM) mid-way and resumed
+gives the same time series and summary as an uninterrupted run, bit for bit on the CPU."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+from .conftest import DEVICES
+from .test_cli import GOOD
+
+# GOOD with plasticity and an oscillator, so every part of the State matters; 3000 steps,
+# flushed every 20 steps, with a checkpoint at every flush.
+SCENE = (GOOD.replace("compressive_strength_Pa = 3.07e6", "compressive_strength_Pa = 3.07e6\nyield_strength_Pa = 2.12e6")
+         .replace("direction = [-1.0, 0.0, 0.0]",
+                  "direction = [-1.0, 0.0, 0.0]\n[cylinders.structure.sdof]\nmass_kg = 50.0\nstiffness_N_m = 1.0e6")
+         .replace("duration_s = 2.0e-4", "duration_s = 3.0e-2")
+         .replace("[output]", "[output]\nflush_interval_s = 2.0e-4\ncheckpoint_every_s = 1.0e-9"))
+PHYSICS = ["F_max_N", "F_mean_N", "u_max_m", "u_mean_m", "a_max_m_s2", "velocity_coefficient", "broken_bonds",
+           "damage_mean", "steps", "duration_s", "t_first_contact_s"]
+
+
+def cli(*args, **kw):
+    return subprocess.Popen([sys.executable, "-m", "warp_pd.cli", *args, "--quiet", "--device", DEVICES[0]],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, **kw)
+
+
+def series(run_dir):
+    with h5py.File(f"{run_dir}/results.h5") as f:
+        out = {}
+        f.visititems(lambda n, o: out.__setitem__(n, o[:]) if isinstance(o, h5py.Dataset) else None)
+    return out
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    root = tmp_path_factory.mktemp("ckpt")
+    (root / "scene.toml").write_text(SCENE)
+    proc = cli("scenario", str(root / "scene.toml"), "--out", str(root / "whole"))
+    assert proc.wait(timeout=600) == 0, proc.stderr.read()
+    return root, json.loads((root / "whole" / "summary.json").read_text()), series(root / "whole")
+
+
+def start_and_stop(root, name, sig, min_step=600):
+    """Start the scenario, wait for a checkpoint past `min_step`, send `sig`."""
+    out = root / name
+    proc = cli("scenario", str(root / "scene.toml"), "--out", str(out))
+    deadline = time.time() + 300
+    while time.time() < deadline:
+        time.sleep(0.05)
+        try:
+            with h5py.File(out / "checkpoint.h5", "r") as f:
+                if int(f.attrs["step"]) >= min_step:
+                    break
+        except (OSError, KeyError):
+            pass
+        assert proc.poll() is None, proc.stderr.read()
+    proc.send_signal(sig)
+    proc.wait(timeout=120)
+    return out, proc
+
+
+def assert_same_run(run_dir, reference):
+    _, summary, whole = reference
+    resumed = json.loads((run_dir / "summary.json").read_text())
+    for key in PHYSICS:
+        assert resumed[key] == summary[key], key
+    got = series(run_dir)
+    assert sorted(got) == sorted(whole)
+    for name, values in whole.items():
+        assert np.array_equal(got[name], values), name  # no gaps, no duplicates, same bits
+
+
+@pytest.mark.skipif(DEVICES[0] != "cpu", reason="bit-identical resume is checked on the CPU")
+def test_sigkill_then_resume_is_bit_identical(reference):
+    root = reference[0]
+    out, proc = start_and_stop(root, "killed", signal.SIGKILL)
+    assert proc.returncode == -signal.SIGKILL and not (out / "summary.json").exists()
+    resumed = cli("resume", str(out))
+    assert resumed.wait(timeout=600) == 0, resumed.stderr.read()
+    assert_same_run(out, reference)
+
+
+@pytest.mark.skipif(DEVICES[0] != "cpu", reason="bit-identical resume is checked on the CPU")
+def test_sigterm_checkpoints_and_exits_cleanly(reference):
+    root = reference[0]
+    out, proc = start_and_stop(root, "terminated", signal.SIGTERM)
+    err = proc.stderr.read()
+    assert proc.returncode == 3, err
+    assert "warp-pd resume" in err and "Traceback" not in err
+    with h5py.File(out / "checkpoint.h5") as f, h5py.File(out / "results.h5") as r:
+        assert r["time"].shape[0] == int(f.attrs["step"])  # the series reaches the final checkpoint
+    resumed = cli("resume", str(out))
+    assert resumed.wait(timeout=600) == 0, resumed.stderr.read()
+    assert_same_run(out, reference)
+
+
+@pytest.mark.skipif(DEVICES[0] != "cpu", reason="bit-identical resume is checked on the CPU")
+def test_damaged_checkpoint_falls_back_to_the_previous(reference):
+    root = reference[0]
+    out, _ = start_and_stop(root, "damaged", signal.SIGKILL)
+    with open(out / "checkpoint.h5", "r+b") as f:  # truncate the newest checkpoint
+        f.truncate(2000)
+    resumed = cli("resume", str(out))
+    assert resumed.wait(timeout=600) == 0
+    assert "damaged" in resumed.stderr.read()
+    assert_same_run(out, reference)
+    # with both gone bad, resume refuses with a clear message
+    for name in ["checkpoint.h5", "checkpoint.prev.h5"]:
+        (out / name).write_bytes(b"not hdf5")
+    (out / "summary.json").unlink()
+    refused = cli("resume", str(out))
+    assert refused.wait(timeout=120) == 2 and "no usable checkpoint" in refused.stderr.read()
+
+
+def test_resume_refuses_a_changed_scenario(reference):
+    root = reference[0]
+    out, _ = start_and_stop(root, "changed", signal.SIGKILL, min_step=100)
+    scenario = out / "scenario.toml"
+    scenario.write_text(scenario.read_text().replace("diameter_m = 0.4", "diameter_m = 0.5"))
+    refused = cli("resume", str(out))
+    err = refused.stderr.read()
+    assert refused.wait(timeout=120) == 2
+    assert "differs" in err and "diameter_m = 0.5" in err and "--force" in err
+    forced = cli("resume", str(out), "--force")
+    assert forced.wait(timeout=600) == 0, forced.stderr.read()
+    assert json.loads((out / "summary.json").read_text())["steps"] == 3000
