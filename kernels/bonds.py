@@ -36,12 +36,14 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, comp
         s0: scalar,
         sc: scalar,
         s_yield: scalar,
+        first_point: wp.int32,
+        slot: wp.int32,
         acc: wp.array(dtype=vec3),
         broken: wp.array(dtype=wp.int32),
         broken_total: wp.array(dtype=wp.int32),
         damage_sum: wp.array(dtype=wp.float64),
     ):
-        i = wp.tid()
+        i = wp.tid() + first_point
         n = x0.shape[0]
         xi_i = x0[i]
         u_i = u[i]
@@ -86,22 +88,33 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, comp
         if wp.static(damage):
             if newly > 0:
                 broken[i] = broken[i] + newly
-                wp.atomic_add(broken_total, 0, newly)
-                wp.atomic_add(damage_sum, 0, wp.float64(newly) / wp.float64(bond_count[i]))
+                wp.atomic_add(broken_total, slot, newly)
+                wp.atomic_add(damage_sum, slot, wp.float64(newly) / wp.float64(bond_count[i]))
 
     return bond_forces
 
 
 def eval_bond_forces(model, state):
-    """acc <- sum_j f(eta, xi) V_j / rho for every point; breaks and yields bonds in place."""
+    """acc <- sum_j f(eta, xi) V_j / rho for every point; breaks and yields bonds in place.
+
+    On the CPU, Warp runs a launch on one thread but releases the GIL meanwhile, so the points
+    are split into `model.cpu_partitions` contiguous ranges launched from as many threads. Each
+    range counts its broken bonds in its own slot (CPU atomics are plain adds), summed later in
+    a fixed order, so results do not depend on the split's timing.
+    """
     m = model
     kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.compressive_failure,
                                m.unbreakable is not None)
-    wp.launch(
-        kernel,
-        dim=m.n_points,
-        inputs=[m.x0, state.u, m.bond_partner, m.bond_count, state.bond_alive, state.plastic_stretch,
-                m.unbreakable, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield],
-        outputs=[state.acc, state.broken_count, state.broken_total, state.damage_sum],
-        device=m.device,
-    )
+    inputs = [m.x0, state.u, m.bond_partner, m.bond_count, state.bond_alive, state.plastic_stretch,
+              m.unbreakable, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield]
+    outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]
+
+    def launch(part):
+        lo, hi = m.partition_bounds[part], m.partition_bounds[part + 1]
+        wp.launch(kernel, dim=hi - lo, inputs=inputs + [lo, part], outputs=outputs, device=m.device)
+
+    if m.cpu_pool is None:
+        launch(0)
+    else:
+        for future in [m.cpu_pool.submit(launch, p) for p in range(len(m.partition_bounds) - 1)]:
+            future.result()

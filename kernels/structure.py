@@ -73,8 +73,13 @@ def advance_kernel(scalar):
             history[row, 1] = u_now
             history[row, 2] = v_now
             history[row, 3] = a_now
-            history[row, 4] = wp.float64(broken_total[0]) * wp.float64(0.5)
-            history[row, 5] = damage_sum[0] / wp.float64(n_points)
+            broken = int(0)
+            damage = wp.float64(0.0)
+            for p in range(broken_total.shape[0]):  # one slot per bond-force partition
+                broken += broken_total[p]
+                damage += damage_sum[p]
+            history[row, 4] = wp.float64(broken) * wp.float64(0.5)
+            history[row, 5] = damage / wp.float64(n_points)
             for b in range(n_bodies):
                 history[row, 6 + b] = wp.dot(body_force[b], load_direction[b])
                 history[row, 6 + n_bodies + b] = wp.float64(contacts[b])

@@ -51,9 +51,9 @@ def test_tensile_failure_exactly_at_s0(device):
     cfg, model, state = two_points(device)
     s0 = model.s0
     assert bond_force(cfg, model, state, s0 * (1 - 1e-6)) > 0
-    assert state.broken_total.numpy()[0] == 0
+    assert state.broken_total.numpy().sum() == 0
     assert bond_force(cfg, model, state, s0 * (1 + 1e-6)) == 0.0
-    assert state.broken_total.numpy()[0] == 2  # both directions
+    assert state.broken_total.numpy().sum() == 2  # both directions
     assert bond_force(cfg, model, state, 0.5 * s0) == 0.0  # irreversible
     assert bond_force(cfg, model, state, -0.5 * model.s_yield) == 0.0
 
@@ -71,7 +71,7 @@ def test_never_rule_keeps_compressed_bonds(device):
     cfg, model, state = two_points(device, rule="never")
     assert math.isinf(model.sc)
     assert bond_force(cfg, model, state, 3.0 * -3.07e6 / 0.89e9) == pytest.approx(-model.s_yield, rel=1e-6)
-    assert state.broken_total.numpy()[0] == 0
+    assert state.broken_total.numpy().sum() == 0
     # tension still breaks at s_0
     assert bond_force(cfg, model, state, 2 * model.s0) == 0.0
 
@@ -82,4 +82,4 @@ def test_protected_point_keeps_its_bonds(device):
     cfg, model, state = two_points(device)
     model.unbreakable = wp.array(np.array([1, 0], dtype=np.uint8), dtype=wp.uint8, device=device)
     assert bond_force(cfg, model, state, 2 * model.s0) == pytest.approx(2 * model.s0, rel=1e-6)
-    assert state.broken_total.numpy()[0] == 0
+    assert state.broken_total.numpy().sum() == 0

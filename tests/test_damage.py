@@ -27,6 +27,27 @@ def test_damage_index_is_eq9(device):
     total = np.array([len(b) for b in bonds])
     assert state.broken_count.numpy().tolist() == crossing.tolist()
     phi = crossing / total
-    assert state.broken_total.numpy()[0] == crossing.sum()
-    assert state.damage_sum.numpy()[0] / model.n_points == pytest.approx(phi.mean(), rel=1e-12)
+    assert state.broken_total.numpy().sum() == crossing.sum()
+    assert state.damage_sum.numpy().sum() / model.n_points == pytest.approx(phi.mean(), rel=1e-12)
     assert phi.max() > 0.3 and phi.min() == 0.0
+
+
+def test_cpu_partitions_give_identical_results():
+    # The bond forces split over CPU threads give the same bits as one launch.
+    results = []
+    for threads in (1, 3):
+        cfg = make_scenario(body={"points": [20, 12, 10]}, numerics={"cpu_threads": threads})
+        model = build_model(cfg, "cpu")
+        assert model.partitions == threads
+        state = new_state(model, 1)
+        x = model.x0_host
+        u = np.zeros_like(x)
+        u[x[:, 0] > x[:, 0].mean(), 0] = 0.05
+        u += 1e-4 * np.sin(7.0 * x)  # and a smooth field, so every bond carries a force
+        state.u.assign(u)
+        eval_bond_forces(model, state)
+        results.append((state.acc.numpy().copy(), state.broken_count.numpy().copy(),
+                        state.broken_total.numpy().sum(), state.damage_sum.numpy().sum()))
+    a, b = results
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]) and a[2] == b[2]
+    assert a[3] == pytest.approx(b[3], rel=1e-14)  # the same terms, summed per partition

@@ -245,6 +245,8 @@ class Time:
 class Numerics:
     precision: str = spec("floating point precision of the particle arrays", "float32",
                           choices=("float32", "float64"))
+    cpu_threads: int = spec("threads sharing the bond forces on the CPU; 0 for one per core", 0,
+                            check=non_negative)
     stiffness_iterations: int = spec(
         "most matrix-free Lanczos iterations for the sharp stable time step (stops when converged)", 80,
         check=positive)

@@ -4,7 +4,9 @@ rigid bodies. Built once by `build_model(config, device)`; never changed by a st
 from __future__ import annotations
 
 import math
+import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,6 +83,12 @@ class Model:
     dt_s: float
     series_every_steps: int
     neighbor_build_s: float
+    partition_bounds: list[int]  # bond-force ranges of points: [0, ..., n_points]
+    cpu_pool: ThreadPoolExecutor | None  # threads launching the CPU ranges; None on CUDA or one range
+
+    @property
+    def partitions(self) -> int:
+        return len(self.partition_bounds) - 1
 
     @property
     def vec3(self):
@@ -194,4 +202,14 @@ def build_model(config: Scenario, device: str) -> Model:
         probe_index=wp.array(np.asarray(probe_idx, dtype=np.int32), dtype=wp.int32, device=device),
         probe_direction=wp.array(probe_dir, dtype=wp.vec3d, device=device), dt_s=config.time.dt_s,
         series_every_steps=config.output.series_every_steps, neighbor_build_s=neighbor_s,
+        **_partitions(config, n, device),
     )
+
+
+def _partitions(config: Scenario, n_points: int, device: str) -> dict:
+    """Split the bond-force launch over CPU threads (one range on CUDA)."""
+    threads = config.numerics.cpu_threads or (os.cpu_count() or 1)
+    if wp.get_device(device).is_cuda or threads <= 1 or n_points < 2 * 1024:
+        return {"partition_bounds": [0, n_points], "cpu_pool": None}
+    bounds = [round(k * n_points / threads) for k in range(threads + 1)]
+    return {"partition_bounds": bounds, "cpu_pool": ThreadPoolExecutor(max_workers=threads)}

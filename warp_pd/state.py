@@ -24,8 +24,8 @@ class State:
     bond_alive: wp.array | None  # uint8 per bond slot, 1 while intact
     plastic_stretch: wp.array | None  # s_p per bond slot [-]
     broken_count: wp.array | None  # broken bonds per point [-]
-    broken_total: wp.array  # int32[1], directed bonds broken so far
-    damage_sum: wp.array  # float64[1], sum over points of the damage index (Eq 9)
+    broken_total: wp.array  # int32 per bond-force partition, directed bonds broken so far
+    damage_sum: wp.array  # float64 per partition, sum over points of the damage index (Eq 9)
     step: wp.array  # int32[1], steps taken
     nonfinite: wp.array  # int32[1], set when a displacement became NaN or inf
     sdof_state: wp.array  # float64[2], oscillator u(n-1), u(n) [m]
@@ -65,8 +65,8 @@ def new_state(model: Model, history_rows: int) -> State:
         bond_alive=wp.ones(slots, dtype=wp.uint8, device=d) if model.damage else None,
         plastic_stretch=wp.zeros(slots, dtype=model.scalar, device=d) if model.plastic else None,
         broken_count=wp.zeros(n, dtype=wp.int32, device=d) if model.damage else None,
-        broken_total=wp.zeros(1, dtype=wp.int32, device=d),
-        damage_sum=wp.zeros(1, dtype=wp.float64, device=d),
+        broken_total=wp.zeros(model.partitions, dtype=wp.int32, device=d),
+        damage_sum=wp.zeros(model.partitions, dtype=wp.float64, device=d),
         step=wp.zeros(1, dtype=wp.int32, device=d),
         nonfinite=wp.zeros(1, dtype=wp.int32, device=d),
         sdof_state=wp.zeros(2, dtype=wp.float64, device=d),

@@ -9,8 +9,13 @@ it flagged as open: `open_results` (or `h5clear -s`) still reads it.
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import h5py
 import numpy as np
+
+from ..errors import WarpPdError
 
 def open_results(path):
     """Open a results.h5 for reading, also one whose writer was killed during a flush."""
@@ -24,16 +29,25 @@ class SeriesWriter:
     def __init__(self, path, units: dict[str, tuple[str, str]], attrs: dict, keep_rows: int | None = None):
         """Create the file with one empty, growable dataset per `units` entry (path -> unit, doc).
 
-        With `keep_rows`, reopen an existing file instead and cut every dataset back to its
-        first `keep_rows` rows (a resumed run drops what came after its checkpoint)."""
+        With `keep_rows`, rewrite an existing file instead with every dataset cut back to its
+        first `keep_rows` rows (a resumed run drops what came after its checkpoint). The file is
+        read with `open_results`, so one left flagged open by a kill mid-flush is recovered."""
         self.path = path
         if keep_rows is not None:
-            with h5py.File(path, "a", libver="latest") as f:
-                for name in units:
-                    f[name].resize((keep_rows,))
+            with open_results(path) as old:
+                kept = {name: old[name][:keep_rows] for name in units}
+                attrs = {**{k: v for k, v in old.attrs.items() if k != "finished"}, **attrs}
+            if any(len(v) < keep_rows for v in kept.values()):
+                raise WarpPdError(f"{path} holds fewer rows than its checkpoint ({keep_rows}); it cannot be resumed")
+            tmp = Path(str(path) + ".tmp")
+            with h5py.File(tmp, "w", libver="latest") as f:
                 for key, value in attrs.items():
                     f.attrs[key] = value
-                f.attrs.pop("finished", None)
+                for name, (unit, doc) in units.items():
+                    self._create(f, name, unit, doc)
+                    f[name].resize((keep_rows,))
+                    f[name][:] = kept[name]
+            os.replace(tmp, path)
             return
         with h5py.File(path, "w", libver="latest") as f:
             for key, value in attrs.items():
