@@ -36,6 +36,8 @@ def beam_overrides(height_points: int, rate: float) -> list[str]:
             f"cylinders.support_left.center_m=[{mid - SPAN / 2!r}, {B / 2!r}, {-r!r}]",
             f"cylinders.support_right.center_m=[{mid + SPAN / 2!r}, {B / 2!r}, {-r!r}]",
             f"probes.midspan_deflection.point_m=[{mid!r}, {B / 2!r}, 0.0]",
+            f"probes.over_left_support.point_m=[{mid - SPAN / 2!r}, {B / 2!r}, 0.0]",
+            f"probes.over_right_support.point_m=[{mid + SPAN / 2!r}, {B / 2!r}, 0.0]",
             f"boundary.regions.symmetry.box_min_m=[{mid - 0.1 * dx!r}, -1.0, -1.0]",
             f"boundary.regions.symmetry.box_max_m=[{mid + 0.1 * dx!r}, 1.0, 1.0]",
             f"time.dt_s={2.5e-6 * dx / 0.007!r}", f"time.duration_s={1.0 / rate!r}",

@@ -50,6 +50,8 @@ COARSE = ["body.spacing_m=0.014", "body.points=[47, 5, 5]", "cylinders.pin.cente
           "cylinders.support_left.center_m=[0.029, 0.035, -0.01]",
           "cylinders.support_right.center_m=[0.629, 0.035, -0.01]",
           "probes.midspan_deflection.point_m=[0.329, 0.035, 0.0]",
+          "probes.over_left_support.point_m=[0.029, 0.035, 0.0]",
+          "probes.over_right_support.point_m=[0.629, 0.035, 0.0]",
           "boundary.regions.symmetry.box_min_m=[0.325, -1.0, -1.0]",
           "boundary.regions.symmetry.box_max_m=[0.333, 1.0, 1.0]",
           "time.dt_s=5e-6", "output.snapshot_interval_s=0.0", "output.flush_interval_s=0.002"]
@@ -94,18 +96,16 @@ def test_pin_force_is_the_summed_contact_force(coarse_elastic_run):
 def test_coarse_beam_stiffness_against_beam_theory(coarse_elastic_run):
     import h5py
 
-    from warp_pd.failure import smooth
-
     with h5py.File(f"{coarse_elastic_run['run_dir']}/results.h5") as f:
-        force = smooth(f["pin/force"][:], 40)
-        deflection = smooth(f["beam/midspan_deflection"][:], 40)
-    k = np.polyfit(deflection[400:], force[400:], 1)[0]
+        t, force, deflection = f["time"][:], f["pin/force"][:], f["beam/midspan_deflection"][:]
+    # (dF/dt) / (d delta/dt) over the window after the first 2 ms, as the summary computes it
+    w = t > 2e-3
+    k = np.polyfit(t[w], force[w], 1)[0] / np.polyfit(t[w], deflection[w], 1)[0]
     ratio = k / timoshenko_stiffness()
-    # The PD beam is softer than beam theory on a coarse lattice; the resolution study in
-    # docs/results.md gives k/k_theory = COARSE_RATIO at 5 points through the height, rising with
-    # resolution. The band allows the dynamic loading's scatter around that value.
-    print('k/k_theory', ratio)
-    assert 0.7 < ratio < 0.95
+    # The elastic PD beam is softer than Timoshenko's: the study in docs/results.md measured
+    # k/k_theory = 0.810 with 5 and with 10 points through the height (elastic, 20x speed), and
+    # 0.817-0.823 from 1x to 20x with plasticity at 5 points. The band is that value +-0.03.
+    assert 0.78 < ratio < 0.84
 
 
 def test_pin_force_is_the_sum_of_its_points_momentum_change(device):

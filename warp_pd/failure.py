@@ -32,14 +32,21 @@ def failed(force_s: np.ndarray, broken: np.ndarray, cfg: Failure) -> bool:
     return force_s[peak] > 0 and force_s[peak:].min() < (1.0 - cfg.load_drop_fraction) * force_s[peak]
 
 
+def beam_deflection(columns: dict, body: str, cfg: Failure):
+    """The deflection probe's record [m], or None."""
+    return columns[f"{body}/{cfg.deflection_probe}"] if cfg.deflection_probe else None
+
+
 def failure_summary(t, force, deflection, broken, cfg: Failure, dt_row_s: float) -> dict:
     """P_fail_N, deflection_at_fail_m, t_fail_s, stiffness_N_per_m (None where undefined).
 
     Failure starts at the first broken bond (t_fail); P_fail is the largest smoothed load up
     to then, which keeps the dynamic spike of the breaking beam out of it. The stiffness is
-    the least-squares slope of smoothed load against deflection over the rows before t_fail
-    where the load lies between 10% and 50% of P_fail: past the start-up transient, before
-    plastic yield and cracking bend the curve over.
+    (dF/dt) / (d delta/dt), each slope a least-squares line against time over
+    [0.1, 0.5] t_fail: past the start-up transient, before yield and cracking bend the curve
+    over. Load and deflection both ring about straight lines at the loading rate (the pin
+    starts at full speed), and fitting each against time averages the ringing out, where
+    fitting load against deflection would pair the two oscillations.
     """
     t = np.asarray(t)
     fs = smooth(force, window_rows(cfg, dt_row_s))
@@ -60,8 +67,10 @@ def failure_summary(t, force, deflection, broken, cfg: Failure, dt_row_s: float)
     d = smooth(deflection, window_rows(cfg, dt_row_s))
     if is_failed:
         out["deflection_at_fail_m"] = float(d[peak])
-    ref = fs[peak]
-    sel = np.flatnonzero((fs[:end + 1] >= 0.1 * ref) & (fs[:end + 1] <= 0.5 * ref))
-    if len(sel) >= 3 and np.ptp(d[sel]) > 0:
-        out["stiffness_N_per_m"] = float(np.polyfit(d[sel], fs[sel], 1)[0])
+    window = slice(int(0.1 * end), int(0.5 * end) + 1)
+    if window.stop - window.start >= 3:
+        rate_d = np.polyfit(t[window], np.asarray(deflection)[window], 1)[0]
+        rate_f = np.polyfit(t[window], np.asarray(force)[window], 1)[0]
+        if rate_d > 0:
+            out["stiffness_N_per_m"] = float(rate_f / rate_d)
     return out

@@ -11,7 +11,7 @@ import numpy as np
 
 from .config import load_scenario_text
 from .errors import WarpPdError
-from .failure import smooth, window_rows
+from .failure import beam_deflection, smooth, window_rows
 from .io.hdf5_writer import open_results
 
 
@@ -90,8 +90,9 @@ def _beam_plots(plt, out: Path, config, data, t) -> list[Path]:
     fcfg = config.failure
     dt_row = config.time.dt_s * config.output.series_every_steps
     force = smooth(data[f"{fcfg.cylinder}/force"], window_rows(fcfg, dt_row))
-    probe = fcfg.deflection_probe
-    deflection = data[f"{config.body.name}/{probe}"] if probe else data[f"{fcfg.cylinder}/displacement"]
+    deflection = beam_deflection(data, config.body.name, fcfg)
+    if deflection is None:
+        deflection = data[f"{fcfg.cylinder}/displacement"]
     summary_path = out.parent / "summary.json"
     summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
     figure, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)

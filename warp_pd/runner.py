@@ -21,7 +21,7 @@ from .io import vtk_writer
 from .io.checkpoint import write_checkpoint
 from .io.hdf5_writer import SeriesWriter
 from .io.summary import format_table, load_statistics, write_json_atomic
-from .failure import failed, failure_summary, smooth, window_rows
+from .failure import beam_deflection, failed, failure_summary, smooth, window_rows
 from .model import Model, build_model
 from .progress import Progress
 from .series import SeriesLayout
@@ -339,7 +339,7 @@ class Run:
         summary = load_statistics(t, force, u, v, a, speed)
         f = self.config.failure
         if f is not None:
-            deflection = cols[f"{self.config.body.name}/{f.deflection_probe}"] if f.deflection_probe else None
+            deflection = beam_deflection(cols, self.config.body.name, f)
             summary.update(failure_summary(t, cols[f"{f.cylinder}/force"], deflection,
                                            cols[f"{self.config.body.name}/broken_bonds"], f,
                                            self.model.dt_s * self.sched.every))
