@@ -17,7 +17,10 @@ import argparse
 import json
 from pathlib import Path
 
+import h5py
+
 from warp_pd.config import load_scenario
+from warp_pd.failure import failure_summary
 from warp_pd.runner import RunOptions, run_scenario
 
 TEST_SPEED = 0.763e-3  # [m/s]
@@ -55,11 +58,19 @@ def theory():
 
 
 def run_case(height_points, rate, device, out: Path) -> dict:
+    """Run a case (or take a finished one), its failure statistics recomputed from results.h5."""
     case = out / f"h{height_points}_rate{rate:g}"
-    if (case / "summary.json").is_file():
-        return json.loads((case / "summary.json").read_text())
     loaded = load_scenario("three_point_bending", beam_overrides(height_points, rate))
-    return run_scenario(loaded, RunOptions(device=device, out_dir=case, quiet=True))
+    if (case / "summary.json").is_file():
+        summary = json.loads((case / "summary.json").read_text())
+    else:
+        summary = run_scenario(loaded, RunOptions(device=device, out_dir=case, quiet=True))
+    cfg = loaded.config
+    with h5py.File(case / "results.h5", "r") as f:
+        cols = {k: f[k][:] for k in ("time", "pin/force", "beam/broken_bonds", "beam/midspan_deflection")}
+    summary.update(failure_summary(cols["time"], cols["pin/force"], cols["beam/midspan_deflection"],
+                                   cols["beam/broken_bonds"], cfg.failure, cfg.time.dt_s * cfg.output.series_every_steps))
+    return summary
 
 
 def main():
