@@ -5,7 +5,6 @@ Units are SI throughout; each field's docstring (its `spec` doc) names the unit.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass
@@ -398,8 +397,3 @@ def load_scenario_text(text: str, source: str, overrides: list[str] | None = Non
         text = f"# {source} with --set {' --set '.join(overrides)}\n" + dump_toml(table)
     config = parse(Scenario, table)
     return LoadedScenario(config=config, text=text, source=source)
-
-
-def replace(config: Scenario, **sections) -> Scenario:
-    """A copy of `config` with whole sections replaced (used by tests and studies)."""
-    return dataclasses.replace(config, **sections)

@@ -24,10 +24,6 @@ class StableSteps:
     last_change: float  # relative change of omega_max^2 in the last iteration [-]
     sdof_s: float  # 2 / sqrt(K/M) of the oscillator, inf without one [s]
 
-    @property
-    def limit_s(self) -> float:
-        return min(self.sharp_s, self.sdof_s)
-
 
 def eq20_bound(model: Model) -> float:
     out = wp.zeros(model.n_points, dtype=wp.float64, device=model.device)
