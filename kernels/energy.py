@@ -60,3 +60,24 @@ def strain_energy_density(model, state, out):
               inputs=[m.x0, state.u, m.bond_partner, m.bond_count, state.bond_alive, state.plastic_stretch,
                       float(m.c0), float(m.inv_delta2), float(m.volume_m3)],
               outputs=[out], device=m.device)
+
+
+@functools.cache
+def kinetic_energy_kernel(scalar):
+    vec3 = vec3_of(scalar)
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def kinetic(v: wp.array(dtype=vec3), half_mass: wp.float64, out: wp.array(dtype=wp.float64)):
+        i = wp.tid()
+        vi = wp.vec3d(v[i])
+        wp.atomic_add(out, 0, half_mass * wp.dot(vi, vi))
+
+    return kinetic
+
+
+def kinetic_energy(model, state) -> float:
+    """sum_i 1/2 rho V |v_i|^2 [J] (velocities at the last half step)."""
+    out = wp.zeros(1, dtype=wp.float64, device=model.device)
+    wp.launch(kinetic_energy_kernel(model.scalar), dim=model.n_points,
+              inputs=[state.v, 0.5 * float(model.point_mass_kg)], outputs=[out], device=model.device)
+    return float(out.numpy()[0])

@@ -59,3 +59,14 @@ def test_just_over_the_sharp_limit_is_refused_then_caught(tmp_path):
     assert not (tmp_path / "forced" / "summary.json").exists()
     with h5py.File(tmp_path / "forced" / "results.h5") as f:
         assert f["time"].shape[0] > 0  # what was written before the blow-up stays readable
+
+
+def test_energy_growth_is_caught_before_overflow(tmp_path):
+    # Checked at every flush (here every 10 steps): the unstable mode's kinetic energy outgrows
+    # the work the cylinder did long before the displacements overflow to inf/NaN.
+    path, sharp = scene(tmp_path, elastic=True)
+    forced = run(path, tmp_path / "forced", 1.1 * sharp, "--set", "time.allow_unstable_dt=true",
+                 "--set", f"output.flush_interval_s={10 * 1.1 * sharp!r}")
+    assert forced.returncode == 2, forced.stderr
+    assert "kinetic energy" in forced.stderr and "creating energy" in forced.stderr
+    assert not (tmp_path / "forced" / "summary.json").exists()

@@ -18,6 +18,7 @@ from . import __version__
 from .config import LoadedScenario, Scenario, load_scenario_text
 from .errors import InstabilityDetected, Interrupted, WarpPdError
 from .io import vtk_writer
+from .kernels.energy import kinetic_energy
 from .io.checkpoint import write_checkpoint
 from .io.hdf5_writer import SeriesWriter
 from .io.summary import format_table, load_statistics, write_json_atomic
@@ -213,6 +214,26 @@ class Run:
         centers = s.body_center.numpy()[: self.model.bodies.count]
         snaps.write(step * self.model.dt_s, self.model.x0_host, s.u.numpy(), s.v.numpy(), damage, broken, centers)
 
+    def _work_done_J(self) -> float:
+        """Work the prescribed cylinders have done on the body: sum of load x speed x dt [J]."""
+        cols = self._all_columns()
+        dt_row = self.model.dt_s * self.sched.every
+        return float(sum(np.sum(cols[f"{n}/force"]) * self.layout.speed[n] * dt_row for n in self.layout.cylinders))
+
+    def _check_energy(self, step: int) -> None:
+        """Kinetic energy may not exceed what the cylinders put in (x3 for the relocation's
+        impulses); more is energy created by the integrator, i.e. an unstable time step. Skipped
+        where boundary sets drive points, whose work is not recorded."""
+        if self.model.bc_velocity is not None and np.abs(self.model.bc_velocity.numpy()).max() > 0:
+            return
+        kinetic, work = kinetic_energy(self.model, self.state), self._work_done_J()
+        if kinetic > 3.0 * work + 1e-9:
+            raise InstabilityDetected(
+                f"the kinetic energy ({kinetic:.4g} J) at step {step:,} (t = {step * self.model.dt_s:.6g} s) exceeds "
+                f"3x the work the cylinders have done ({work:.4g} J): the integrator is creating energy, the mark "
+                f"of a time step above the stability limit (dt = {self.model.dt_s:.4g} s, sharp limit "
+                f"{self.steps.sharp_s:.4g} s). The results written so far stay readable; no summary was written.")
+
     def _check_finite(self, step: int) -> None:
         if int(self.state.nonfinite.numpy()[0]):
             t = step * self.model.dt_s
@@ -293,6 +314,7 @@ class Run:
                         self._flush(writer, flushed, done)
                         flushed = done
                         self._check_finite(done)
+                        self._check_energy(done)
                         if self._failed():
                             _say(opts, f"failure detected: stopping at t = {done * self.model.dt_s:.6g} s")
                             break
