@@ -123,12 +123,13 @@ class Body:
             raise ConfigError(f"{path}.size_m", "give exactly two of size_m, points and spacing_m")
         if self.size_m is not None and self.points is not None:
             dxs = [s / n for s, n in zip(self.size_m, self.points)]
-            if max(dxs) - min(dxs) > 1e-6 * max(dxs):
+            # dx is size_x / points_x; the other sizes may be rounded to 0.1% of a spacing.
+            if max(dxs) - min(dxs) > 1e-3 * max(dxs):
                 raise ConfigError(f"{path}.points",
                                   f"size_m / points must give one cubic spacing, got {dxs}")
         if self.spacing_m is not None and self.size_m is not None:
             n = [s / self.spacing_m for s in self.size_m]
-            if any(abs(x - round(x)) > 1e-6 * x or round(x) < 1 for x in n):
+            if any(abs(x - round(x)) > 1e-3 or round(x) < 1 for x in n):
                 raise ConfigError(f"{path}.size_m", f"size_m / spacing_m must be whole numbers, got {n}")
 
     @property
