@@ -33,7 +33,7 @@ def test_scenario_builds_as_specified(device):
     assert b.load_direction_host[b.names.index("pin")].tolist() == [0.0, 0.0, 1.0]  # reaction, upwards
 
 
-SPEED_FACTOR = 1  # the scenario's default pin speed over the test's 0.763 mm/s
+SPEED_FACTOR = 10  # the scenario's default pin speed over the test's 0.763 mm/s
 
 
 def test_tensile_strength_from_eq21_22():
