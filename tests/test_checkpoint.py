@@ -104,8 +104,10 @@ def test_sigterm_checkpoints_and_exits_cleanly(reference):
 def test_damaged_checkpoint_falls_back_to_the_previous(reference):
     root = reference[0]
     out, _ = start_and_stop(root, "damaged", signal.SIGKILL)
-    with open(out / "checkpoint.h5", "r+b") as f:  # truncate the newest checkpoint
-        f.truncate(2000)
+    newest = out / "checkpoint.h5"
+    head = newest.read_bytes()[:2000]
+    newest.unlink()  # (it may share its inode with checkpoint.prev.h5 for a moment)
+    newest.write_bytes(head)  # the newest checkpoint, truncated
     resumed = cli("resume", str(out))
     assert resumed.wait(timeout=600) == 0
     assert "damaged" in resumed.stderr.read()

@@ -232,6 +232,8 @@ class Failure:
                               check=positive)
     deflection_probe: str | None = spec("probe giving the deflection reported at failure", None)
     stop: bool = spec("end the run at failure (else run to time.duration_s)", True)
+    run_on_s: float = spec("simulated time the run goes on after failure is detected, so the snapshots "
+                           "show the crack running through [s]", 0.0, check=non_negative)
 
 
 @dataclass(frozen=True, kw_only=True)

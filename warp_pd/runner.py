@@ -299,25 +299,28 @@ class Run:
         t_start = time.perf_counter()
         last_checkpoint = t_start
         done = flushed = start
+        end = s.n_steps  # brought forward when the body fails
         stop = StopRequest()
         try:
             with stop, Progress(s.n_steps, enabled=not opts.quiet) as bar:
-                while done < s.n_steps:
+                while done < end:
                     # Stop at the next trigger, and at least every block so a signal is seen soon.
-                    nxt = [s.n_steps, (done // s.flush_steps + 1) * s.flush_steps, done + s.block]
+                    nxt = [end, (done // s.flush_steps + 1) * s.flush_steps, done + s.block]
                     if s.snapshot_steps:
                         nxt.append((done // s.snapshot_steps + 1) * s.snapshot_steps)
                     target = min(nxt)
                     self.stepper.run(target - done)
                     done = target
-                    if done % s.flush_steps == 0 or done == s.n_steps:
+                    if done % s.flush_steps == 0 or done == end:
                         self._flush(writer, flushed, done)
                         flushed = done
                         self._check_finite(done)
                         self._check_energy(done)
-                        if self._failed():
-                            _say(opts, f"failure detected: stopping at t = {done * self.model.dt_s:.6g} s")
-                            break
+                        if end == s.n_steps and self._failed():
+                            extra = int(round(self.config.failure.run_on_s / self.model.dt_s))
+                            end = min(s.n_steps, done + extra)
+                            _say(opts, f"failure detected at t = {done * self.model.dt_s:.6g} s; "
+                                       f"stopping at t = {end * self.model.dt_s:.6g} s")
                         now = time.perf_counter()
                         if self.checkpoint_every_s and now - last_checkpoint >= self.checkpoint_every_s:
                             self._checkpoint(out, done, snaps, wall_before + now - t_start)
@@ -333,6 +336,8 @@ class Run:
                             f"stopped by {stop.signal_name} at step {done:,} of {s.n_steps:,} "
                             f"(t = {done * self.model.dt_s:.6g} s); the state is saved in {out / 'checkpoint.h5'}. "
                             f"Go on with: warp-pd resume {out}")
+            if s.snapshot_steps and done % s.snapshot_steps:
+                self._snapshot(snaps, done)  # the final state, where no snapshot fell due
             wp.synchronize_device(self.model.device)
             wall = wall_before + time.perf_counter() - t_start
             summary = self._summary(wall, out, done)

@@ -37,7 +37,12 @@ def write_checkpoint(run_dir: Path, arrays: dict[str, np.ndarray], attrs: dict) 
         os.fsync(fh.fileno())
     final = run_dir / CHECKPOINT
     if final.exists():
-        os.replace(final, run_dir / PREVIOUS)
+        # Keep the last checkpoint as the previous one by a hard link, so that checkpoint.h5
+        # exists at every instant (old, then new): each rename is atomic.
+        link = run_dir / (PREVIOUS + ".tmp")
+        link.unlink(missing_ok=True)
+        os.link(final, link)
+        os.replace(link, run_dir / PREVIOUS)
     os.replace(tmp, final)
     return final
 
