@@ -81,6 +81,7 @@ def test_sigkill_then_resume_is_bit_identical(reference):
     root = reference[0]
     out, proc = start_and_stop(root, "killed", signal.SIGKILL)
     assert proc.returncode == -signal.SIGKILL and not (out / "summary.json").exists()
+    (out / "results.h5").write_bytes(b"damaged by the kill")  # the checkpoint carries the series too
     resumed = cli("resume", str(out))
     assert resumed.wait(timeout=600) == 0, resumed.stderr.read()
     assert_same_run(out, reference)

@@ -46,25 +46,29 @@ def test_killed_run_leaves_readable_partial_results(tmp_path):
         assert "finished" not in f.attrs
 
 
-def test_resume_recovers_a_file_killed_mid_flush(tmp_path):
+def test_rewriting_replaces_a_file_killed_mid_flush(tmp_path):
     from warp_pd.io.hdf5_writer import SeriesWriter
 
     path = tmp_path / "results.h5"
     units = {"time": ("s", "t"), "x/force": ("N", "f")}
     writer = SeriesWriter(path, units, {"scenario_toml": "x"})
     writer.append({"time": np.arange(10.0), "x/force": np.arange(10.0) * 2})
-    # a writer that dies inside a flush leaves the file flagged as open for writing
-    code = ("import h5py, os, numpy as np\n"
-            f"f = h5py.File({str(path)!r}, 'a', libver='latest'); f.swmr_mode = True\n"
-            "f['time'].resize((15,)); f['time'][10:] = np.arange(10.0, 15.0); f.flush(); os._exit(0)\n")
+    # a writer that dies between opening the file and entering SWMR mode leaves it flagged as
+    # open for writing: no reader opens it any more
+    code = ("import h5py, os\n"
+            f"f = h5py.File({str(path)!r}, 'a', libver='latest'); f['time'].resize((15,)); f.flush(); os._exit(0)\n")
     subprocess.run([sys.executable, "-c", code], check=True)
     try:
-        h5py.File(path, "r").close()
-        flagged = False
+        open_results(path).close()
+        unreadable = False
     except OSError:
-        flagged = True
-    SeriesWriter(path, units, {"resumed_at": "now"}, keep_rows=8)
-    with h5py.File(path, "r") as f:  # clean again, cut back to the checkpoint's rows
+        unreadable = True
+    # a resume rewrites it from the checkpoint's copy of the series
+    SeriesWriter(path, units, {"resumed_at": "now"}, initial={"time": np.arange(8.0), "x/force": np.zeros(8)})
+    with h5py.File(path, "r") as f:
         assert f["time"][:].tolist() == list(range(8)) and f["x/force"].shape == (8,)
-        assert f.attrs["scenario_toml"] == "x" and f.attrs["resumed_at"] == "now"
-    assert flagged  # the case this test is about did arise
+        assert f.attrs["resumed_at"] == "now"
+    writer.append({"time": np.array([8.0]), "x/force": np.array([1.0])})  # and goes on appending
+    with h5py.File(path, "r") as f:
+        assert f["time"].shape == (9,)
+    assert unreadable  # the case this test is about did arise

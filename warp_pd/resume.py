@@ -24,7 +24,8 @@ def resume_run(run_dir: Path, options: RunOptions, force: bool = False) -> dict:
         raise WarpPdError(f"no run directory {run_dir}")
     if (run_dir / "summary.json").exists():
         raise WarpPdError(f"{run_dir} has finished (summary.json exists); nothing to resume")
-    arrays, attrs, path, warnings = read_checkpoint(run_dir)
+    arrays, series, attrs, path, warnings = read_checkpoint(run_dir)
+    attrs["_series"] = series
     for w in warnings:
         warn(w)
     text = str(attrs["scenario_toml"])

@@ -278,10 +278,13 @@ class Run:
                 raise WarpPdError(f"the checkpoint's {name} does not fit this model; was the scenario changed?")
             arr.assign(arrays[name])
         start = int(attrs["step"])
-        rows = -(-start // self.sched.every)
+        series = attrs.pop("_series")
+        if sorted(series) != sorted(self.layout.units()):
+            raise WarpPdError("the checkpoint's time series do not fit this scenario; was it changed?")
         writer = SeriesWriter(out / "results.h5", self.layout.units(),
-                              {"resumed_at": _dt.datetime.now().isoformat(timespec="seconds")}, keep_rows=rows)
-        self.columns = {name: [values] for name, values in writer.read(self.layout.units()).items()}
+                              {**self._attrs(), "resumed_at": _dt.datetime.now().isoformat(timespec="seconds")},
+                              initial=series)
+        self.columns = {name: [values] for name, values in series.items()}
         snaps = self._snapshot_writer(out, int(attrs["snapshot_index"]))
         _say(self.options, f"resuming {out} at step {start:,} of {self.sched.n_steps:,} "
                            f"(t = {start * self.model.dt_s:.6g} s)")
@@ -292,7 +295,7 @@ class Run:
                  "scenario_toml": self.loaded.text, "scenario_source": self.loaded.source,
                  "device": self.model.device, "particles": self.model.n_points,
                  "written_at": _dt.datetime.now().isoformat(timespec="seconds"), **_versions()}
-        write_checkpoint(out, {k: a.numpy() for k, a in self.state.arrays().items()}, attrs)
+        write_checkpoint(out, {k: a.numpy() for k, a in self.state.arrays().items()}, attrs, self._all_columns())
 
     def _loop(self, out: Path, writer: SeriesWriter, snaps, start: int, wall_before: float) -> dict:
         opts, s = self.options, self.sched

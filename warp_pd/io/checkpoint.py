@@ -21,17 +21,21 @@ CHECKPOINT = "checkpoint.h5"
 PREVIOUS = "checkpoint.prev.h5"
 
 
-def write_checkpoint(run_dir: Path, arrays: dict[str, np.ndarray], attrs: dict) -> Path:
-    """Write arrays (name -> host array) and attrs atomically as RUN_DIR/checkpoint.h5."""
+def write_checkpoint(run_dir: Path, arrays: dict[str, np.ndarray], attrs: dict,
+                     series: dict[str, np.ndarray]) -> Path:
+    """Write the state's arrays (name -> host array), the time series so far (dataset path ->
+    values; a resume rewrites results.h5 from them, whatever state a kill left it in) and
+    attrs atomically as RUN_DIR/checkpoint.h5."""
     run_dir = Path(run_dir)
     tmp = run_dir / (CHECKPOINT + ".tmp")
     with h5py.File(tmp, "w") as f:
         for key, value in attrs.items():
             f.attrs[key] = value
-        group = f.create_group("state")
-        for name, arr in arrays.items():
-            ds = group.create_dataset(name, data=arr)
-            ds.attrs["crc32"] = zlib.crc32(np.ascontiguousarray(arr).tobytes())
+        for group_name, content in (("state", arrays), ("series", series)):
+            group = f.create_group(group_name)
+            for name, arr in content.items():
+                ds = group.create_dataset(name.replace("/", "|"), data=arr)
+                ds.attrs["crc32"] = zlib.crc32(np.ascontiguousarray(arr).tobytes())
         f.attrs["complete"] = True
     with open(tmp, "rb") as fh:
         os.fsync(fh.fileno())
@@ -47,21 +51,24 @@ def write_checkpoint(run_dir: Path, arrays: dict[str, np.ndarray], attrs: dict) 
     return final
 
 
-def _read(path: Path) -> tuple[dict[str, np.ndarray], dict]:
+def _read(path: Path) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict]:
     with h5py.File(path, "r") as f:
         if not f.attrs.get("complete", False):
             raise ValueError("incomplete")
-        arrays = {}
-        for name, ds in f["state"].items():
-            arr = ds[()]
-            if zlib.crc32(np.ascontiguousarray(arr).tobytes()) != int(ds.attrs["crc32"]):
-                raise ValueError(f"checksum mismatch in {name}")
-            arrays[name] = arr
-        return arrays, dict(f.attrs)
+        out = []
+        for group_name in ("state", "series"):
+            arrays = {}
+            for name, ds in f[group_name].items():
+                arr = ds[()]
+                if zlib.crc32(np.ascontiguousarray(arr).tobytes()) != int(ds.attrs["crc32"]):
+                    raise ValueError(f"checksum mismatch in {name}")
+                arrays[name.replace("|", "/")] = arr
+            out.append(arrays)
+        return out[0], out[1], dict(f.attrs)
 
 
-def read_checkpoint(run_dir: Path) -> tuple[dict[str, np.ndarray], dict, Path, list[str]]:
-    """(arrays, attrs, path used, warnings): the newest checkpoint that reads back intact."""
+def read_checkpoint(run_dir: Path):
+    """(state arrays, series, attrs, path used, warnings): the newest checkpoint that reads back intact."""
     run_dir = Path(run_dir)
     warnings, problems = [], []
     for name in (CHECKPOINT, PREVIOUS):
@@ -69,8 +76,8 @@ def read_checkpoint(run_dir: Path) -> tuple[dict[str, np.ndarray], dict, Path, l
         if not path.exists():
             continue
         try:
-            arrays, attrs = _read(path)
-            return arrays, attrs, path, warnings
+            arrays, series, attrs = _read(path)
+            return arrays, series, attrs, path, warnings
         except (OSError, ValueError, KeyError) as err:
             problems.append(f"{path.name}: {err}")
             warnings.append(f"{path} is damaged ({err}); trying the previous checkpoint")
