@@ -149,6 +149,7 @@ class Run:
         self.structure = self.config.structure_name
         self.layout = SeriesLayout(self.model)
         self.columns: dict[str, list[np.ndarray]] = {name: [] for name in self.layout.units()}
+        self.work_J = 0.0  # done on the body by the cylinders so far, for the energy check
         every = options.checkpoint_every_s
         self.checkpoint_every_s = self.config.output.checkpoint_every_s if every is None else every
 
@@ -188,6 +189,7 @@ class Run:
         cols = self.layout.columns(rows)
         for name, values in cols.items():
             self.columns[name].append(values)
+        self.work_J += self._work_J(cols)
         writer.append(cols)
 
     def _all_columns(self) -> dict[str, np.ndarray]:
@@ -214,9 +216,8 @@ class Run:
         centers = s.body_center.numpy()[: self.model.bodies.count]
         snaps.write(step * self.model.dt_s, self.model.x0_host, s.u.numpy(), s.v.numpy(), damage, broken, centers)
 
-    def _work_done_J(self) -> float:
-        """Work the prescribed cylinders have done on the body: sum of load x speed x dt [J]."""
-        cols = self._all_columns()
+    def _work_J(self, cols: dict[str, np.ndarray]) -> float:
+        """Work the prescribed cylinders did on the body over these rows: sum of load x speed x dt [J]."""
         dt_row = self.model.dt_s * self.sched.every
         return float(sum(np.sum(cols[f"{n}/force"]) * self.layout.speed[n] * dt_row for n in self.layout.cylinders))
 
@@ -226,7 +227,7 @@ class Run:
         where boundary sets drive points, whose work is not recorded."""
         if self.model.bc_velocity is not None and np.abs(self.model.bc_velocity.numpy()).max() > 0:
             return
-        kinetic, work = kinetic_energy(self.model, self.state), self._work_done_J()
+        kinetic, work = kinetic_energy(self.model, self.state), self.work_J
         if kinetic > 3.0 * work + 1e-9:
             raise InstabilityDetected(
                 f"the kinetic energy ({kinetic:.4g} J) at step {step:,} (t = {step * self.model.dt_s:.6g} s) exceeds "
@@ -285,6 +286,7 @@ class Run:
                               {**self._attrs(), "resumed_at": _dt.datetime.now().isoformat(timespec="seconds")},
                               initial=series)
         self.columns = {name: [values] for name, values in series.items()}
+        self.work_J = self._work_J(series)
         snaps = self._snapshot_writer(out, int(attrs["snapshot_index"]))
         _say(self.options, f"resuming {out} at step {start:,} of {self.sched.n_steps:,} "
                            f"(t = {start * self.model.dt_s:.6g} s)")
