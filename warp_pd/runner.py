@@ -150,6 +150,8 @@ class Run:
         self.layout = SeriesLayout(self.model)
         self.columns: dict[str, list[np.ndarray]] = {name: [] for name in self.layout.units()}
         self.work_J = 0.0  # done on the body by the cylinders so far, for the energy check
+        bc = self.model.bc_velocity
+        self.driven_by_boundary = bc is not None and bool(np.abs(bc.numpy()).max() > 0)
         every = options.checkpoint_every_s
         self.checkpoint_every_s = self.config.output.checkpoint_every_s if every is None else every
 
@@ -225,7 +227,7 @@ class Run:
         """Kinetic energy may not exceed what the cylinders put in (x3 for the relocation's
         impulses); more is energy created by the integrator, i.e. an unstable time step. Skipped
         where boundary sets drive points, whose work is not recorded."""
-        if self.model.bc_velocity is not None and np.abs(self.model.bc_velocity.numpy()).max() > 0:
+        if self.driven_by_boundary:
             return
         kinetic, work = kinetic_energy(self.model, self.state), self.work_J
         if kinetic > 3.0 * work + 1e-9:
