@@ -57,10 +57,16 @@ def theory():
             "k_N_per_m": k, "k_bending_only_N_per_m": 48 * E * inertia / SPAN**3}
 
 
-def run_case(height_points, rate, device, out: Path) -> dict:
+ELASTIC = ["material.yield_strength_Pa=1e12", "material.flexural_strength_Pa=1e12"]
+
+
+def run_case(height_points, rate, device, out: Path, elastic: bool = False) -> dict:
     """Run a case (or take a finished one), its failure statistics recomputed from results.h5."""
-    case = out / f"h{height_points}_rate{rate:g}"
-    loaded = load_scenario("three_point_bending", beam_overrides(height_points, rate))
+    case = out / f"h{height_points}_rate{rate:g}{'_elastic' if elastic else ''}"
+    overrides = beam_overrides(height_points, rate)
+    if elastic:  # 0.15 mm of pin travel at 20x: well short of failure, several beam periods
+        overrides += ELASTIC + [f"time.duration_s={0.2 / rate!r}"]
+    loaded = load_scenario("three_point_bending", overrides)
     if (case / "summary.json").is_file():
         summary = json.loads((case / "summary.json").read_text())
     else:
@@ -81,6 +87,8 @@ def main():
     ap.add_argument("--resolution-rate", type=float, default=10.0)
     ap.add_argument("--resolution-heights", default="5,10,20")
     ap.add_argument("--out", default="runs/beam_study")
+    ap.add_argument("--elastic", action="store_true",
+                    help="no yield and no failure: the stiffness of the elastic PD beam (stops at 1 / (20 x rate) s)")
     args = ap.parse_args()
     out = Path(args.out)
     th = theory()
@@ -88,7 +96,7 @@ def main():
     cases += [(int(h), args.resolution_rate) for h in args.resolution_heights.split(",")]
     rows = []
     for h, r in dict.fromkeys(cases):
-        s = run_case(h, r, args.device, out)
+        s = run_case(h, r, args.device, out, args.elastic)
         rows.append((h, r, s))
         print(f"done: {h} points through the height, {r:g}x speed", flush=True)
     print(f"\nbeam theory: P(sigma_t) = {th['P_sigma_t_N']:.1f} N, P(sigma_f) = {th['P_sigma_f_N']:.1f} N, "

@@ -3,7 +3,8 @@ ice_column with plasticity, damage or the oscillator switched off (compiled out)
 
     python benchmarks/component_cost.py
 """
-import time, tempfile, pathlib
+import pathlib
+import tempfile
 from warp_pd.config import builtin_text, load_scenario_text
 from warp_pd.runner import run_scenario, RunOptions
 base = builtin_text("ice_column").replace("duration_s = 10.0", "duration_s = 0.05").replace("snapshot_interval_s = 0.5", "snapshot_interval_s = 0.0")

@@ -78,7 +78,9 @@ def test_stats_command_reproduces_the_summary(runs, device):
     summary = runs[device][0]
     result = CliRunner().invoke(app, ["stats", summary["run_dir"], "--until", "0.025"])
     assert result.exit_code == 0, result.output
-    last = result.output.strip().splitlines()[-1].strip("|").split("|")
+    rows = [line for line in result.output.splitlines() if line.startswith("| ")]
+    last = rows[-1].strip("|").split("|")
+    assert "points relocated per row" in result.output
     assert float(last[0]) == pytest.approx(DURATION - 1e-4)
     assert float(last[2]) == pytest.approx(summary["F_mean_N"], rel=1e-3)  # 4 significant digits
 

@@ -103,8 +103,9 @@ def test_coarse_beam_stiffness_against_beam_theory(coarse_elastic_run):
     k = np.polyfit(t[w], force[w], 1)[0] / np.polyfit(t[w], deflection[w], 1)[0]
     ratio = k / timoshenko_stiffness()
     # The elastic PD beam is softer than Timoshenko's: the study in docs/results.md measured
-    # k/k_theory = 0.810 with 5 and with 10 points through the height (elastic, 20x speed), and
-    # 0.817-0.823 from 1x to 20x with plasticity at 5 points. The band is that value +-0.03.
+    # k/k_theory = 0.801 (5 points through the height) and 0.834 (10 points), elastic at 20x,
+    # and 0.817-0.823 from 1x to 20x with plasticity at 5 points. This 5-point beam must lie in
+    # its range, 0.801-0.823, widened by the scatter between fit windows (+-0.02).
     assert 0.78 < ratio < 0.84
 
 

@@ -106,6 +106,8 @@ def check(path: str = typer.Argument(..., help="built-in scenario name or path t
 def stats(run_dir: Path = typer.Argument(..., help="a run directory (holding results.h5)"),
           until: List[float] = typer.Option([], help="also give the statistics of [first contact, T] for each T [s]")):
     """Load statistics of a run from its results.h5, over the whole run or up to given times."""
+    import numpy as np
+
     from .config import load_scenario_text
     from .io.hdf5_writer import open_results
     from .io.summary import load_statistics
@@ -126,6 +128,16 @@ def stats(run_dir: Path = typer.Argument(..., help="a run directory (holding res
         m = t <= end + 1e-12
         st = load_statistics(t[m], force[m], u[m], v[m], a[m], speed)
         typer.echo(f"| {end:g} | " + " | ".join(f"{st[k]:.4g}" for k in keys) + " |")
+    if name is not None and len(t) > 2:
+        with open_results(path) as f:
+            contacts = f[f"{name}/contacts"][:]
+        loaded = force != 0
+        window = slice(int(np.argmax(loaded)), None) if loaded.any() else slice(len(t), None)
+        spectrum = np.abs(np.fft.rfft(u - u.mean()))
+        freq = np.fft.rfftfreq(len(u), t[1] - t[0])
+        typer.echo(f"after first contact: {1 - loaded[window].mean():.0%} of the rows carry no load, "
+                   f"{contacts[window].mean():.3g} points relocated per row on average; "
+                   f"dominant frequency of u: {freq[1 + np.argmax(spectrum[1:])]:.3g} Hz")
 
 
 @app.command()

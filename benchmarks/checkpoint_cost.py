@@ -1,0 +1,44 @@
+"""Time and size of a checkpoint of the paper's ice case: its State, plus the time series of a
+full 10 s run (100,000 rows of every dataset).
+
+    python benchmarks/checkpoint_cost.py [--device cpu]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from warp_pd.config import load_scenario
+from warp_pd.io.checkpoint import write_checkpoint
+from warp_pd.model import build_model
+from warp_pd.runner import resolve_device
+from warp_pd.series import SeriesLayout
+from warp_pd.state import new_state
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--device", default="cpu")
+    args = ap.parse_args()
+    model = build_model(load_scenario("ice_column").config, resolve_device(args.device))
+    state = new_state(model, 1000)
+    units = SeriesLayout(model).units()
+    out = Path(tempfile.mkdtemp())
+    for label, rows in (("state only", 0), ("state + 10 s of series", 100_000)):
+        series = {name: np.random.default_rng(0).random(rows) for name in units}
+        for _ in range(3):
+            t0 = time.perf_counter()
+            write_checkpoint(out, {k: a.numpy() for k, a in state.arrays().items()}, {"step": 0}, series)
+            wall = time.perf_counter() - t0
+            size = os.path.getsize(out / "checkpoint.h5") / 1e6
+            print(f"{label}: {wall:.3f} s, {size:.1f} MB ({model.device})")
+
+
+if __name__ == "__main__":
+    main()
