@@ -141,12 +141,44 @@ def stats(run_dir: Path = typer.Argument(..., help="a run directory (holding res
 
 
 @app.command()
-def plot(run_dir: Path = typer.Argument(..., help="a run directory (holding results.h5)")):
-    """Write PNG figures of a run into RUN_DIR/plots/."""
-    from .plots import plot_run
+def sweep(
+    name: str = typer.Argument(..., help="built-in scenario name or path to a TOML file"),
+    grid: List[str] = typer.Option(..., help="a swept field: section.key=V1,V2,... (TOML values); "
+                                   "body.layers=3,4 or body.thickness_m=0.26,0.35 set the ice thickness"),
+    out: Path = typer.Option(..., help="sweep directory: one run directory per case, sweep.csv, sweep.h5"),
+    set_: List[str] = typer.Option([], "--set", help="override a field in every case: section.key=value"),
+    device: str = typer.Option("cpu", help="cpu, cuda or cuda:N (on a cluster: each worker's own device)"),
+    duration: Optional[float] = typer.Option(None, help="simulated duration of every case [s]"),
+    workers: int = typer.Option(0, help="run this many cases at once on a local Dask cluster"),
+    scheduler: Optional[str] = typer.Option(None, help="address of a running Dask scheduler, tcp://host:port"),
+    plot_: bool = typer.Option(False, "--plot", help="write the sweep's figures into OUT/plots/ at the end"),
+):
+    """Run every combination of a grid of values; rerunning skips the finished cases."""
+    from .sweep import Sweep, parse_grid, report_failures
 
     try:
-        for path in plot_run(run_dir):
+        sw = Sweep(name, parse_grid(list(grid)), out, list(set_), device, duration, workers, scheduler)
+        records = sw.run(say=lambda text: typer.echo(text, err=True))
+        typer.echo(f"sweep table: {out / 'sweep.csv'} ({len(records)} cases)")
+        if plot_ and any(r["status"] != "failed" for r in records):
+            from .sweep_plots import plot_sweep
+
+            for path in plot_sweep(out):
+                typer.echo(f"figure: {path}")
+    except WarpPdError as err:
+        _fail(err)
+    if report_failures(records):
+        raise typer.Exit(code=1)
+
+
+@app.command()
+def plot(run_dir: Path = typer.Argument(..., help="a run directory (results.h5) or a sweep directory (sweep.csv)")):
+    """Write PNG figures of a run or a sweep into DIR/plots/."""
+    from .plots import plot_run
+    from .sweep_plots import plot_sweep
+
+    try:
+        for path in (plot_sweep(run_dir) if (run_dir / "sweep.csv").is_file() else plot_run(run_dir)):
             typer.echo(str(path))
     except WarpPdError as err:
         _fail(err)

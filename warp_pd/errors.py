@@ -9,7 +9,7 @@ class ConfigError(WarpPdError):
     """A scenario field is missing, unknown, of the wrong type or out of range."""
 
     def __init__(self, field: str, message: str):
-        self.field = field
+        self.field, self.message = field, message
         super().__init__(f"scenario field `{field}`: {message}")
 
 

@@ -1,0 +1,84 @@
+"""The paper's sweep figures from a sweep's gathered table (sweep.csv): loads and vibration
+displacements against structure diameter D and ice thickness T (Figs 16-19), effective
+pressure against contact area (Fig. 20), loads and displacements against ice speed
+(Figs 22-23), F_max/F_mean against v0/T (Fig. 24) and the velocity coefficient (Table 7)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .errors import WarpPdError
+from .plots import _finish, _pyplot
+from .sweep import read_table
+
+AXES = {"D_m": ("structure diameter D [m]", "diameter"), "T_m": ("ice thickness T [m]", "thickness"),
+        "v0_m_s": ("ice speed v0 [m/s]", "speed")}
+
+
+def _varying(rows: list[dict], key: str) -> bool:
+    vals = {r.get(key) for r in rows if r.get(key) is not None}
+    return len(vals) > 1
+
+
+def _lines(ax, rows, x_key, y_key, label, scale, marker):
+    """One line per combination of the other swept columns, points sorted by x."""
+    others = [k for k in AXES if k != x_key and _varying(rows, k)]
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        groups.setdefault(tuple(r.get(k) for k in others), []).append(r)
+    for key, group in groups.items():
+        group = sorted(group, key=lambda r: r[x_key])
+        tag = ", ".join(f"{k.split('_')[0]}={v:g}" for k, v in zip(others, key))
+        ax.plot([r[x_key] for r in group], [r[y_key] * scale for r in group], marker=marker,
+                label=label + (f" ({tag})" if tag else ""))
+
+
+def plot_sweep(sweep_dir: Path) -> list[Path]:
+    sweep_dir = Path(sweep_dir)
+    rows = [r for r in read_table(sweep_dir) if r.get("status") != "failed" and r.get("F_max_N") is not None]
+    if not rows:
+        raise WarpPdError(f"no finished cases with ice loads in {sweep_dir}/sweep.csv")
+    out = sweep_dir / "plots"
+    out.mkdir(exist_ok=True)
+    plt = _pyplot()
+    written = []
+
+    def figure(name, xlabel, ylabel, title, draw):
+        fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+        draw(ax)
+        _finish(plt, fig, ax, xlabel, ylabel, title, out / name)
+        written.append(out / name)
+
+    for x_key, (xlabel, word) in AXES.items():
+        if not _varying(rows, x_key):
+            continue
+        figure(f"forces_vs_{word}.png", xlabel, "horizontal ice force [kN]", f"ice force against {word}",
+               lambda ax: (_lines(ax, rows, x_key, "F_max_N", "F_max", 1e-3, "o"),
+                           _lines(ax, rows, x_key, "F_mean_N", "F_mean", 1e-3, "s")))
+        figure(f"displacements_vs_{word}.png", xlabel, "vibration displacement [mm]",
+               f"structure displacement against {word}",
+               lambda ax: (_lines(ax, rows, x_key, "u_max_m", "u_max", 1e3, "o"),
+                           _lines(ax, rows, x_key, "u_mean_m", "u_mean", 1e3, "s")))
+    if _varying(rows, "D_m") or _varying(rows, "T_m"):
+        area = np.array([r["D_m"] * r["T_m"] for r in rows])
+        pressure = np.array([r["F_mean_N"] / (r["D_m"] * r["T_m"]) for r in rows])
+        order = np.argsort(area)
+        figure("pressure_vs_area.png", "contact area D T [m^2]", "effective pressure F_mean/(D T) [MPa]",
+               "effective pressure against contact area",
+               lambda ax: ax.plot(area[order], pressure[order] * 1e-6, "o-", label="warp-pd"))
+    if _varying(rows, "v0_m_s") or _varying(rows, "T_m"):
+        ratio = np.array([r["v0_m_s"] / r["T_m"] for r in rows])
+        peak = np.array([r["F_max_N"] / r["F_mean_N"] if r["F_mean_N"] else np.nan for r in rows])
+        order = np.argsort(ratio)
+        figure("peak_ratio_vs_speed_over_thickness.png", "v0 / T [1/s]", "F_max / F_mean [-]",
+               "peak-to-mean load ratio against v0/T",
+               lambda ax: ax.plot(ratio[order], peak[order], "o-", label="warp-pd"))
+    if _varying(rows, "v0_m_s"):
+        figure("velocity_coefficient_vs_speed.png", AXES["v0_m_s"][0], "mean |v| / v0 [-]",
+               "velocity coefficient against ice speed",
+               lambda ax: _lines(ax, rows, "v0_m_s", "velocity_coefficient", "velocity coefficient", 1.0, "o"))
+    if not written:
+        raise WarpPdError(f"{sweep_dir}: no swept D, T or v0 to plot against")
+    return written
