@@ -1,8 +1,9 @@
 """Bond forces: the micro-plastic bond law (Eq 2), compression-only yield (Eq 6-7, 11),
 tension/compression failure (Eq 8, sec 3.1) and per-point damage counters (Eq 9).
 
-Layout: point i owns its directed bonds in slots k = 0..bond_count[i)-1, stored bond-major
-at k * n_points + i, so consecutive threads read consecutive words. Both directions of a
+Layout: point i owns its directed bonds in slots k = 0..bond_count[i)-1, at
+k * slot_stride + i * point_stride: bond-major on CUDA, so consecutive threads read
+consecutive words, point-major on the CPU (kernels/neighbors.py). Both directions of a
 bond are stored; each is evaluated from the same positions with the same arithmetic, so they
 break and yield together and the sum over a point's own bonds obeys Newton's third law
 without atomics.
@@ -25,6 +26,8 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, comp
         x0: wp.array(dtype=vec3),
         u: wp.array(dtype=vec3),
         partner: wp.array(dtype=wp.int32),
+        slot_stride: wp.int32,
+        point_stride: wp.int32,
         bond_count: wp.array(dtype=wp.int32),
         alive: wp.array(dtype=wp.uint8),
         plastic_stretch: wp.array(dtype=scalar),
@@ -44,13 +47,13 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, comp
         damage_sum: wp.array(dtype=wp.float64),
     ):
         i = wp.tid() + first_point
-        n = x0.shape[0]
+        base = i * point_stride
         xi_i = x0[i]
         u_i = u[i]
         f = vec3()
         newly = int(0)
         for k in range(bond_count[i]):
-            b = k * n + i
+            b = k * slot_stride + base
             if wp.static(damage):
                 if alive[b] == wp.uint8(0):
                     continue
@@ -105,7 +108,7 @@ def eval_bond_forces(model, state):
     m = model
     kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.compressive_failure,
                                m.unbreakable is not None)
-    inputs = [m.x0, state.u, m.bond_partner, m.bond_count, state.bond_alive, state.plastic_stretch,
+    inputs = [m.x0, state.u, m.bond_partner, *m.strides, m.bond_count, state.bond_alive, state.plastic_stretch,
               m.unbreakable, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield]
     outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]
 

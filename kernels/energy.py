@@ -21,6 +21,8 @@ def energy_kernel(scalar, parabolic: bool, plastic: bool, damage: bool):
         x0: wp.array(dtype=vec3),
         u: wp.array(dtype=vec3),
         partner: wp.array(dtype=wp.int32),
+        slot_stride: wp.int32,
+        point_stride: wp.int32,
         bond_count: wp.array(dtype=wp.int32),
         alive: wp.array(dtype=wp.uint8),
         plastic_stretch: wp.array(dtype=scalar),
@@ -30,10 +32,9 @@ def energy_kernel(scalar, parabolic: bool, plastic: bool, damage: bool):
         strain_energy_density: wp.array(dtype=wp.float64),
     ):
         i = wp.tid()
-        n = x0.shape[0]
         total = wp.float64(0.0)
         for k in range(bond_count[i]):
-            b = k * n + i
+            b = k * slot_stride + i * point_stride
             if wp.static(damage):
                 if alive[b] == wp.uint8(0):
                     continue
@@ -57,7 +58,7 @@ def strain_energy_density(model, state, out):
     """out[i] <- W_i [J/m^3]."""
     m = model
     wp.launch(energy_kernel(m.scalar, m.parabolic, m.plastic, m.damage), dim=m.n_points,
-              inputs=[m.x0, state.u, m.bond_partner, m.bond_count, state.bond_alive, state.plastic_stretch,
+              inputs=[m.x0, state.u, m.bond_partner, *m.strides, m.bond_count, state.bond_alive, state.plastic_stretch,
                       float(m.c0), float(m.inv_delta2), float(m.volume_m3)],
               outputs=[out], device=m.device)
 

@@ -9,7 +9,7 @@ import warp as wp
 
 from ..errors import WarpPdError
 
-# Bond slots are addressed as k * n_points + i in 32-bit integers.
+# Bond slots are addressed as k * slot_stride + i * point_stride in 32-bit integers.
 MAX_BOND_SLOTS = 2**31 - 1
 
 
@@ -39,10 +39,12 @@ def fill_neighbors(
     exact: wp.array(dtype=wp.vec3d),
     query_radius: float,
     delta: wp.float64,
+    slot_stride: wp.int32,
+    point_stride: wp.int32,
     partner: wp.array(dtype=wp.int32),
 ):
     i = wp.tid()
-    n = points.shape[0]
+    base = i * point_stride
     query = wp.hash_grid_query(grid, points[i], query_radius)
     j = int(0)
     c = int(0)
@@ -50,15 +52,26 @@ def fill_neighbors(
         if j != i and wp.length(exact[j] - exact[i]) <= delta:
             # Insertion sort into the point's strided slots keeps them ordered by index.
             k = c
-            while k > 0 and partner[(k - 1) * n + i] > j:
-                partner[k * n + i] = partner[(k - 1) * n + i]
+            while k > 0 and partner[(k - 1) * slot_stride + base] > j:
+                partner[k * slot_stride + base] = partner[(k - 1) * slot_stride + base]
                 k -= 1
-            partner[k * n + i] = j
+            partner[k * slot_stride + base] = j
             c += 1
 
 
+def slot_strides(n_points: int, max_bonds: int, device) -> tuple[int, int]:
+    """(slot_stride, point_stride): slot k of point i is at k * slot_stride + i * point_stride.
+
+    On CUDA bond-major (k * n + i): neighbouring threads read neighbouring words. On the CPU,
+    where one thread walks one point's bonds after another, point-major (i * max_bonds + k):
+    each point's bonds are one contiguous run.
+    """
+    return (n_points, 1) if wp.get_device(device).is_cuda else (1, max_bonds)
+
+
 def build_bond_list(points64, delta, device):
-    """(partner, count, max_bonds) for points given as an (N, 3) float64 numpy array [m]."""
+    """(partner, count, max_bonds, (slot_stride, point_stride)) for points given as an (N, 3)
+    float64 numpy array [m]."""
     import numpy as np
 
     n = len(points64)
@@ -76,7 +89,8 @@ def build_bond_list(points64, delta, device):
         raise WarpPdError(
             f"the model needs {slots:,} bond slots ({n:,} points x {max_bonds} bonds), above the "
             "2^31-1 that 32-bit bond indexing addresses; coarsen the lattice or reduce the horizon")
+    strides = slot_strides(n, max_bonds, device)
     partner = wp.full(max(slots, 1), -1, dtype=wp.int32, device=device)
-    wp.launch(fill_neighbors, dim=n, inputs=[grid.id, points, exact, query_radius, float(delta)],
+    wp.launch(fill_neighbors, dim=n, inputs=[grid.id, points, exact, query_radius, float(delta), *strides],
               outputs=[partner], device=device)
-    return partner, counts, max_bonds
+    return partner, counts, max_bonds, strides

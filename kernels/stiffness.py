@@ -29,6 +29,8 @@ def stiffness_kernels(scalar):
     def eq20_time_step(
         x0: wp.array(dtype=vec3),
         partner: wp.array(dtype=wp.int32),
+        slot_stride: wp.int32,
+        point_stride: wp.int32,
         bond_count: wp.array(dtype=wp.int32),
         c0: wp.float64,
         inv_delta2: wp.float64,
@@ -38,10 +40,9 @@ def stiffness_kernels(scalar):
         dt_out: wp.array(dtype=wp.float64),
     ):
         i = wp.tid()
-        n = x0.shape[0]
         total = wp.float64(0.0)
         for k in range(bond_count[i]):
-            j = partner[k * n + i]
+            j = partner[k * slot_stride + i * point_stride]
             r0 = wp.length(wp.vec3d(x0[j] - x0[i]))
             total += micromodulus(c0, r0, inv_delta2, parabolic) / r0 * volume
         dt_out[i] = wp.sqrt(wp.float64(2.0) * density / total) if total > wp.float64(0.0) else wp.float64(1.0e30)
@@ -50,6 +51,8 @@ def stiffness_kernels(scalar):
     def stiffness_matvec(
         x0: wp.array(dtype=vec3),
         partner: wp.array(dtype=wp.int32),
+        slot_stride: wp.int32,
+        point_stride: wp.int32,
         bond_count: wp.array(dtype=wp.int32),
         held: wp.array(dtype=wp.int32),
         c0: wp.float64,
@@ -61,12 +64,11 @@ def stiffness_kernels(scalar):
         out: wp.array(dtype=wp.vec3d),
     ):
         i = wp.tid()
-        n = x0.shape[0]
         acc = wp.vec3d()
         if held[i] == 0:
             wi = w[i]
             for k in range(bond_count[i]):
-                j = partner[k * n + i]
+                j = partner[k * slot_stride + i * point_stride]
                 xi = wp.vec3d(x0[j] - x0[i])
                 r0 = wp.length(xi)
                 e = xi / r0
@@ -114,7 +116,7 @@ def eq20_time_steps(model, out):
     """out[i] <- Eq 20's bound at point i [s]."""
     k, _ = stiffness_kernels(model.scalar)
     wp.launch(k, dim=model.n_points,
-              inputs=[model.x0, model.bond_partner, model.bond_count, *_common(model), float(model.density_kg_m3)],
+              inputs=[model.x0, model.bond_partner, *model.strides, model.bond_count, *_common(model), float(model.density_kg_m3)],
               outputs=[out], device=model.device)
 
 
@@ -122,7 +124,7 @@ def apply_stiffness(model, held, w, out):
     """out <- A w, the linearised bond stiffness over the mass [1/s^2]."""
     _, k = stiffness_kernels(model.scalar)
     wp.launch(k, dim=model.n_points,
-              inputs=[model.x0, model.bond_partner, model.bond_count, held, *_common(model),
+              inputs=[model.x0, model.bond_partner, *model.strides, model.bond_count, held, *_common(model),
                       1.0 / model.density_kg_m3, w],
               outputs=[out], device=model.device)
 

@@ -21,7 +21,7 @@ def test_bond_list_equals_brute_force(device, m):
     count = model.bond_count.numpy()
     expected = brute_force_bonds(model.x0_host, model.horizon_m)
     for i in range(n):
-        mine = [int(partner[k * n + i]) for k in range(count[i])]
+        mine = [int(partner[model.bond_slot(i, k)]) for k in range(count[i])]
         assert mine == sorted(expected[i]), f"point {i}"
     assert model.n_bonds == sum(len(e) for e in expected)
     assert model.max_bonds == max(len(e) for e in expected)

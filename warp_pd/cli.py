@@ -185,6 +185,39 @@ def plot(run_dir: Path = typer.Argument(..., help="a run directory (results.h5) 
 
 
 @app.command()
+def bench(
+    device: str = typer.Option("cpu", help="cpu, cuda or cuda:N"),
+    sizes: List[int] = typer.Option([], help="lattice block sizes in points (default 1e4, 1e5; up to 1e7 on CUDA)"),
+    precision: List[str] = typer.Option(["float32", "float64"], help="float32 and/or float64"),
+    json_: Optional[Path] = typer.Option(None, "--json", help="write the records to this JSON file"),
+    ice: bool = typer.Option(True, help="also time the paper's ice_column model (contact and SDOF included)"),
+    numpy_max: int = typer.Option(100_000, help="largest block also timed with the numpy baseline [points]"),
+    lammps_max: int = typer.Option(100_000, help="largest block also timed with LAMMPS peri/pmb, if installed"),
+    min_time: float = typer.Option(1.0, help="least wall time of each timing [s]"),
+    peak_bandwidth: Optional[float] = typer.Option(None, help="the card's DRAM bandwidth [GB/s], if not known"),
+):
+    """Time the step: bond updates per second, memory, bandwidth, against numpy and LAMMPS."""
+    import json as _json
+
+    from .bench import HEADER, default_sizes, run_bench
+    from .runner import resolve_device
+
+    try:
+        dev = resolve_device(device)
+        for p in precision:
+            if p not in ("float32", "float64"):
+                raise WarpPdError(f"--precision must be float32 or float64, got {p!r}")
+        typer.echo(HEADER)
+        records = run_bench(dev, list(sizes) or default_sizes(dev), list(precision), ice, numpy_max, lammps_max,
+                            min_time, peak_bandwidth * 1e9 if peak_bandwidth else None, say=typer.echo)
+    except WarpPdError as err:
+        _fail(err)
+    if json_ is not None:
+        json_.write_text(_json.dumps(records, indent=2) + "\n")
+        typer.echo(f"records: {json_}")
+
+
+@app.command()
 def fields():
     """List every scenario field with its type and unit."""
     from .config import Scenario

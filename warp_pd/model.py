@@ -58,7 +58,9 @@ class Model:
     point_mass_kg: float
     x0: wp.array  # reference positions [m]
     x0_host: np.ndarray  # float64 copy [m]
-    bond_partner: wp.array  # int32, slot k of point i at k * n_points + i
+    bond_partner: wp.array  # int32, slot k of point i at k * slot_stride + i * point_stride
+    slot_stride: int
+    point_stride: int
     bond_count: wp.array  # int32 per point
     max_bonds: int
     n_bonds: int  # directed bonds (each bond counted from both ends)
@@ -89,6 +91,14 @@ class Model:
     @property
     def partitions(self) -> int:
         return len(self.partition_bounds) - 1
+
+    def bond_slot(self, i, k):
+        """Index of slot k of point i in the bond arrays."""
+        return k * self.slot_stride + i * self.point_stride
+
+    @property
+    def strides(self) -> list[int]:
+        return [self.slot_stride, self.point_stride]
 
     @property
     def vec3(self):
@@ -164,7 +174,7 @@ def build_model(config: Scenario, device: str) -> Model:
     delta = body.horizon_ratio * dx
 
     t0 = time.perf_counter()
-    partner, count, max_bonds = build_bond_list(points, delta * (1.0 + BOND_TOLERANCE), device)
+    partner, count, max_bonds, (slot_stride, point_stride) = build_bond_list(points, delta * (1.0 + BOND_TOLERANCE), device)
     n_bonds = int(count.numpy().sum())
     neighbor_s = time.perf_counter() - t0
 
@@ -192,7 +202,7 @@ def build_model(config: Scenario, device: str) -> Model:
         horizon_m=delta, volume_m3=volume, density_kg_m3=mat.density_kg_m3,
         point_mass_kg=mat.density_kg_m3 * volume,
         x0=wp.array(x0_np, dtype=vec3_of(scalar), device=device), x0_host=points,
-        bond_partner=partner, bond_count=count, max_bonds=max_bonds, n_bonds=n_bonds,
+        bond_partner=partner, slot_stride=slot_stride, point_stride=point_stride, bond_count=count, max_bonds=max_bonds, n_bonds=n_bonds,
         c0=micromodulus_scale(config), inv_delta2=1.0 / delta**2,
         parabolic=body.micromodulus == "parabolic", plastic=mat.plastic, damage=mat.damage,
         compressive_failure=mat.damage and math.isfinite(sc), s0=s0, sc=sc, s_yield=mat.yield_stretch,

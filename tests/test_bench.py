@@ -1,0 +1,34 @@
+"""`warp-pd bench` records: what each number is computed from, and baselines on the same lattice."""
+
+import pytest
+
+from warp_pd.bench import block_scenario, bytes_per_step, run_bench
+from warp_pd.model import build_model
+
+
+def test_bench_records_are_consistent(device):
+    records = run_bench(device, [1000], ["float32", "float64"], ice=False, numpy_max=1000, lammps_max=0,
+                        min_time_s=0.05, say=lambda s: None)
+    ours = [r for r in records if "baseline" not in r]
+    numpy_rec = next(r for r in records if r.get("baseline") == "numpy")
+    assert [r["precision"] for r in ours] == ["float32", "float64"]
+    for r in ours:
+        # bond updates per second = directed bonds x steps / wall time
+        assert r["bond_updates_per_s"] == pytest.approx(r["bonds"] / r["step_s"], rel=1e-12)
+        assert r["simulated_s_per_wall_s"] == pytest.approx(r["dt_s"] / r["step_s"], rel=1e-12)
+        # Bond arrays hold a 4 B partner, a 1 B flag and a plastic stretch per slot (padding only adds).
+        per_slot = 4 + 1 + (4 if r["precision"] == "float32" else 8)
+        assert r["bytes_per_bond_bond_arrays"] >= per_slot
+        assert r["bytes_per_bond_bond_arrays"] <= per_slot * 1.6  # a 10^3 block pads short interior rows
+        assert r["finite"] and r["warmup_s"] > 0 and r["neighbor_build_s"] > 0
+    # The numpy baseline runs the same lattice: the same directed bonds.
+    assert numpy_rec["bonds"] == ours[0]["bonds"] and numpy_rec["particles"] == ours[0]["particles"]
+    assert ours[1]["fp64_over_fp32_step_time"] == pytest.approx(ours[1]["step_s"] / ours[0]["step_s"])
+
+
+def test_bytes_moved_per_step_follow_the_layout(device):
+    m32 = build_model(block_scenario(1000, "float32"), device)
+    m64 = build_model(block_scenario(1000, "float64"), device)
+    # per bond 4 + 1 + sizeof(s_p); per point (9 + 15) scalars + 4 B of count (no cylinders)
+    assert bytes_per_step(m32) == m32.n_bonds * 9 + m32.n_points * (24 * 4 + 4)
+    assert bytes_per_step(m64) == m64.n_bonds * 13 + m64.n_points * (24 * 8 + 4)

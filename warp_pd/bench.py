@@ -1,0 +1,198 @@
+"""`warp-pd bench`: throughput of the step on lattice blocks and on the paper's ice case.
+
+Every case is built, compiled and warmed up first (reported as warmup_s), then timed over
+whole blocks of steps (CUDA graphs on the GPU). A bond update is one directed bond evaluated
+once: bond_updates_per_s = directed bonds x steps / wall seconds.
+"""
+
+from __future__ import annotations
+
+import gc
+import math
+import resource
+import time
+
+import numpy as np
+import warp as wp
+
+from .config import load_scenario
+from .model import Model, build_model
+from .schema import parse
+from .config import Scenario
+from .solver import Stepper
+from .state import State, new_state
+
+# Peak DRAM bandwidth by card name [bytes/s] (vendor data sheets); --peak-bandwidth overrides.
+PEAK_BANDWIDTH = {"H200": 4.8e12, "H100 NVL": 3.9e12, "H100 PCIe": 2.0e12, "H100": 3.35e12,
+                  "A100-SXM4-80GB": 2.039e12, "A100": 1.555e12, "L40S": 0.864e12, "RTX 4090": 1.008e12}
+
+ICE_MATERIAL = {"density_kg_m3": 920.0, "youngs_modulus_Pa": 0.89e9, "yield_strength_Pa": 2.12e6,
+                "compressive_strength_Pa": 3.07e6}
+DX_M = 0.0867
+PRECOMPRESSION = 1.5e-3  # initial uniform strain of a block: beyond yield (1.19e-3), below s_c (3.45e-3)
+
+
+def block_scenario(points: int, precision: str) -> Scenario:
+    """A free cube of about `points` points of the paper's ice with the full MP + damage law."""
+    n = max(3, round(points ** (1.0 / 3.0)))
+    return parse(Scenario, {
+        "scenario": {"name": f"block-{n}^3"}, "material": ICE_MATERIAL,
+        "body": {"points": [n, n, n], "spacing_m": DX_M, "horizon_ratio": 3.0},
+        "time": {"dt_s": 5e-5, "duration_s": 1.0},
+        "numerics": {"precision": precision}, "output": {"snapshot_interval_s": 0.0}})
+
+
+def ice_scenario(precision: str) -> Scenario:
+    return load_scenario("ice_column", [f"numerics.precision=\"{precision}\""]).config
+
+
+def bytes_per_step(model: Model) -> float:
+    """DRAM traffic of one step from the layout, assuming neighbour gathers hit the caches.
+
+    Bond force kernel: per directed bond slot the partner index (4 B), the alive flag (1 B) and
+    the plastic stretch (read, sizeof scalar); per point x0 and u read, acc written, the count.
+    Integration: u, v, acc read, u, v written. Contact and the oscillator touch the points once
+    more (u read, written where relocated: counted as one read of u).
+    """
+    s = np.dtype(np.float32 if model.scalar is wp.float32 else np.float64).itemsize
+    bonds = model.n_bonds * (4 + (1 if model.damage else 0) + (s if model.plastic else 0))
+    points = model.n_points * (3 * 3 * s + 4 + 5 * 3 * s + (3 * s if model.bodies.count else 0))
+    return float(bonds + points)
+
+
+def stored_bytes(model: Model, state: State) -> tuple[float, float]:
+    """(bytes of bond arrays per directed bond, bytes of every array per directed bond)."""
+    bond = model.bond_partner.capacity
+    for arr in (state.bond_alive, state.plastic_stretch):
+        if arr is not None:
+            bond += arr.capacity
+    total = sum(a.capacity for a in state.arrays().values())
+    for name in ("x0", "bond_partner", "bond_count", "bc_index", "bc_velocity", "bc_mask", "unbreakable"):
+        a = getattr(model, name)
+        if a is not None:
+            total += a.capacity
+    return bond / max(model.n_bonds, 1), total / max(model.n_bonds, 1)
+
+
+def peak_bandwidth(device_name: str) -> float | None:
+    for key, bw in PEAK_BANDWIDTH.items():
+        if key in device_name:
+            return bw
+    return None
+
+
+def _precompress(model: Model, state: State) -> None:
+    if model.bodies.count:
+        return  # the ice case starts at rest and loads itself through contact
+    x = model.x0_host
+    u = -PRECOMPRESSION * (x - x.mean(axis=0))
+    state.u.assign(u.astype(np.float32 if model.scalar is wp.float32 else np.float64))
+
+
+def _timed(stepper: Stepper, device: str, unit: int, min_s: float) -> tuple[int, float]:
+    steps, t0 = 0, time.perf_counter()
+    while True:
+        stepper.run(unit)
+        wp.synchronize_device(device)
+        steps += unit
+        wall = time.perf_counter() - t0
+        if wall >= min_s:
+            return steps, wall
+
+
+def bench_case(case: str, config: Scenario, device: str, min_time_s: float = 1.0,
+               bandwidth: float | None = None) -> dict:
+    t0 = time.perf_counter()
+    model = build_model(config, device)
+    build_s = time.perf_counter() - t0
+    state = new_state(model, history_rows=200)
+    _precompress(model, state)
+    is_cuda = wp.get_device(device).is_cuda
+    stepper = Stepper(model, state, block=100 if is_cuda else 10)
+    t0 = time.perf_counter()
+    stepper.run(stepper.block)  # compiles the kernels and captures the graph
+    wp.synchronize_device(device)
+    warmup_s = time.perf_counter() - t0
+    steps, wall = _timed(stepper, device, stepper.block, min_time_s)
+    step_s = wall / steps
+    bond_b, all_b = stored_bytes(model, state)
+    dev = wp.get_device(device)
+    rec = {
+        "device": str(dev), "device_name": dev.name, "case": case, "precision": config.numerics.precision,
+        "particles": model.n_points, "bonds": model.n_bonds, "bonds_per_point": model.n_bonds / model.n_points,
+        "neighbor_build_s": model.neighbor_build_s, "model_build_s": build_s, "warmup_s": warmup_s,
+        "steps": steps, "step_s": step_s, "bond_updates_per_s": model.n_bonds / step_s,
+        "simulated_s_per_wall_s": config.time.dt_s / step_s, "dt_s": config.time.dt_s,
+        "bytes_per_bond_bond_arrays": bond_b, "bytes_per_bond_all_arrays": all_b,
+        "cpu_threads": model.partitions,
+        "peak_memory_bytes": (wp.get_mempool_used_mem_high(dev) if is_cuda
+                              else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024),
+        "broken_fraction": (float(state.broken_total.numpy().sum()) / model.n_bonds if model.damage else 0.0),
+        "finite": bool(np.isfinite(state.u.numpy()).all()),
+    }
+    if is_cuda:
+        moved = bytes_per_step(model)
+        bw = bandwidth or peak_bandwidth(dev.name)
+        rec["bytes_moved_per_step"] = moved
+        rec["achieved_bandwidth_B_per_s"] = moved / step_s
+        rec["peak_bandwidth_B_per_s"] = bw
+        rec["bandwidth_fraction"] = moved / step_s / bw if bw else None
+    del stepper, state, model
+    gc.collect()
+    return rec
+
+
+def default_sizes(device: str) -> list[int]:
+    return [10_000, 100_000, 1_000_000, 10_000_000] if wp.get_device(device).is_cuda else [10_000, 100_000]
+
+
+def run_bench(device: str, sizes: list[int], precisions: list[str], ice: bool = True, numpy_max: int = 100_000,
+              lammps_max: int = 0, min_time_s: float = 1.0, bandwidth: float | None = None, say=print) -> list[dict]:
+    records = []
+    for precision in precisions:
+        cases = [(f"block-{n:.0e}", block_scenario(n, precision)) for n in sizes]
+        if ice:
+            cases.append(("ice_column", ice_scenario(precision)))
+        for case, config in cases:
+            rec = bench_case(case, config, device, min_time_s, bandwidth)
+            records.append(rec)
+            say(format_record(rec))
+            if precision == "float32" and case.startswith("block") and rec["particles"] <= numpy_max:
+                from .bench_baselines import numpy_baseline
+
+                base = numpy_baseline(config, min_time_s)
+                base["ratio_warp_pd_over_this"] = base["step_s"] / rec["step_s"]
+                records.append(base)
+                say(format_record(base))
+            if precision == "float32" and case.startswith("block") and rec["particles"] <= lammps_max:
+                from .bench_baselines import lammps_baseline
+
+                base = lammps_baseline(config, min_time_s)
+                if base is not None:
+                    base["ratio_warp_pd_over_this"] = base["step_s"] / rec["step_s"]
+                    records.append(base)
+                    say(format_record(base))
+    _precision_ratios(records)
+    return records
+
+
+def _precision_ratios(records: list[dict]) -> None:
+    """fp64 step time over fp32 step time, per case, on each fp64 record."""
+    fp32 = {(r["case"], r["device"]): r for r in records if r["precision"] == "float32" and "baseline" not in r}
+    for r in records:
+        base = fp32.get((r["case"], r["device"]))
+        if r["precision"] == "float64" and base is not None and "baseline" not in r:
+            r["fp64_over_fp32_step_time"] = r["step_s"] / base["step_s"]
+
+
+HEADER = (f"{'engine':<10}{'case':<12}{'prec':<8}{'points':>11}{'bonds':>14}{'b/pt':>6}{'nbr s':>8}"
+          f"{'warm s':>8}{'ms/step':>10}{'G bond/s':>10}{'sim s/s':>9}{'B/bond':>8}{'peak MB':>9}{'BW frac':>8}")
+
+
+def format_record(r: dict) -> str:
+    bw = r.get("bandwidth_fraction")
+    return (f"{r.get('baseline', 'warp-pd'):<10}{r['case']:<12}{r['precision'][:7]:<8}{r['particles']:>11,}"
+            f"{r['bonds']:>14,}{r['bonds_per_point']:>6.0f}{r.get('neighbor_build_s', math.nan):>8.3f}"
+            f"{r.get('warmup_s', math.nan):>8.2f}{r['step_s'] * 1e3:>10.4g}{r['bond_updates_per_s'] / 1e9:>10.3f}"
+            f"{r.get('simulated_s_per_wall_s', math.nan):>9.3g}{r.get('bytes_per_bond_all_arrays', math.nan):>8.2f}"
+            f"{r.get('peak_memory_bytes', 0) / 2**20:>9.0f}{(bw if bw is not None else math.nan):>8.3f}")
