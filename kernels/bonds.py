@@ -13,15 +13,15 @@ import functools
 
 import warp as wp
 
-from .types import vec3_of
+from .types import atomics_mode, vec3_of
 
 
 @functools.cache
 def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, compressive_failure: bool,
-                      protected_points: bool):
+                      protected_points: bool, deterministic: bool = False):
     vec3 = vec3_of(scalar)
 
-    @wp.kernel(module="unique", enable_backward=False)
+    @wp.kernel(module="unique", enable_backward=False, module_options=atomics_mode(deterministic))
     def bond_forces(
         x0: wp.array(dtype=vec3),
         u: wp.array(dtype=vec3),
@@ -107,7 +107,7 @@ def eval_bond_forces(model, state):
     """
     m = model
     kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.compressive_failure,
-                               m.unbreakable is not None)
+                               m.unbreakable is not None, m.deterministic)
     inputs = [m.x0, state.u, m.bond_partner, *m.strides, m.bond_count, state.bond_alive, state.plastic_stretch,
               m.unbreakable, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield]
     outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]

@@ -12,14 +12,14 @@ import functools
 
 import warp as wp
 
-from .types import vec3_of
+from .types import atomics_mode, vec3_of
 
 
 @functools.cache
-def relocation_kernel(scalar, has_bc: bool):
+def relocation_kernel(scalar, has_bc: bool, deterministic: bool = False):
     vec3 = vec3_of(scalar)
 
-    @wp.kernel(module="unique", enable_backward=False)
+    @wp.kernel(module="unique", enable_backward=False, module_options=atomics_mode(deterministic))
     def relocate(
         x0: wp.array(dtype=vec3),
         u: wp.array(dtype=vec3),
@@ -76,7 +76,7 @@ def relocate_into_cylinders(model, state):
     if bodies.count == 0:
         return
     wp.launch(
-        relocation_kernel(model.scalar, model.bc_index is not None),
+        relocation_kernel(model.scalar, model.bc_index is not None, model.deterministic),
         dim=model.n_points,
         inputs=[model.x0, state.u, state.v, model.bc_index, model.bc_mask, state.body_center, bodies.axis,
                 bodies.radius, model.point_mass_kg, float(model.dt_s)],

@@ -8,3 +8,10 @@ SCALARS = {"float32": wp.float32, "float64": wp.float64}
 def vec3_of(scalar):
     """The 3-vector type whose components are `scalar`."""
     return wp.types.vector(3, scalar)
+
+
+def atomics_mode(deterministic: bool) -> dict:
+    """Module options for kernels with float atomics: Warp's deterministic mode sorts the
+    contributions to each target before adding them, so sums come out bit-identical run to run."""
+    return {"deterministic": wp.DeterministicMode.RUN_TO_RUN if deterministic
+            else wp.DeterministicMode.NOT_GUARANTEED}

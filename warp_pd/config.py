@@ -249,6 +249,9 @@ class Numerics:
                           choices=("float32", "float64"))
     cpu_threads: int = spec("threads sharing the bond forces on the CPU; 0 for one per core", 0,
                             check=non_negative)
+    deterministic: bool = spec(
+        "CUDA: add the contact forces (and damage sums) in Warp's deterministic mode, so repeated runs are "
+        "bit-identical; the CPU always is", False)
     stiffness_iterations: int = spec(
         "most matrix-free Lanczos iterations for the sharp stable time step (stops when converged)", 80,
         check=positive)

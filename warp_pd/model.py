@@ -59,6 +59,7 @@ class Model:
     x0: wp.array  # reference positions [m]
     x0_host: np.ndarray  # float64 copy [m]
     bond_partner: wp.array  # int32, slot k of point i at k * slot_stride + i * point_stride
+    deterministic: bool  # float atomics in Warp's deterministic mode
     slot_stride: int
     point_stride: int
     bond_count: wp.array  # int32 per point
@@ -202,7 +203,7 @@ def build_model(config: Scenario, device: str) -> Model:
         horizon_m=delta, volume_m3=volume, density_kg_m3=mat.density_kg_m3,
         point_mass_kg=mat.density_kg_m3 * volume,
         x0=wp.array(x0_np, dtype=vec3_of(scalar), device=device), x0_host=points,
-        bond_partner=partner, slot_stride=slot_stride, point_stride=point_stride, bond_count=count, max_bonds=max_bonds, n_bonds=n_bonds,
+        deterministic=config.numerics.deterministic, bond_partner=partner, slot_stride=slot_stride, point_stride=point_stride, bond_count=count, max_bonds=max_bonds, n_bonds=n_bonds,
         c0=micromodulus_scale(config), inv_delta2=1.0 / delta**2,
         parabolic=body.micromodulus == "parabolic", plastic=mat.plastic, damage=mat.damage,
         compressive_failure=mat.damage and math.isfinite(sc), s0=s0, sc=sc, s_yield=mat.yield_stretch,
