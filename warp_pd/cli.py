@@ -172,6 +172,32 @@ def sweep(
 
 
 @app.command()
+def study(
+    name: str = typer.Argument(..., help="built-in scenario name or path to a TOML file"),
+    vary: List[str] = typer.Option(..., help="a ladder: section.key=V1,V2,... coarse to fine (the last rung is the "
+                                   "reference where no closed form exists); also body.spacing_m and "
+                                   "time.dt_fraction (of the sharp stable limit)"),
+    out: Path = typer.Option(..., help="study directory: one run per rung, study.csv, study.md, pareto.png"),
+    set_: List[str] = typer.Option([], "--set", help="override a field in every rung: section.key=value"),
+    device: str = typer.Option("cpu", help="cpu, cuda or cuda:N"),
+    duration: Optional[float] = typer.Option(None, help="simulated duration of every rung [s]"),
+):
+    """Cost against accuracy over a ladder of settings, against closed forms or the finest rung."""
+    from .study import run_study
+
+    try:
+        rows, paths = run_study(name, list(vary), out, list(set_), device, duration,
+                                say=lambda text: typer.echo(text, err=True))
+    except WarpPdError as err:
+        _fail(err)
+    typer.echo((out / "study.md").read_text())
+    for p in paths:
+        typer.echo(f"written: {p}")
+    if any(r["status"] == "failed" for r in rows):
+        raise typer.Exit(code=1)
+
+
+@app.command()
 def plot(run_dir: Path = typer.Argument(..., help="a run directory (results.h5) or a sweep directory (sweep.csv)")):
     """Write PNG figures of a run or a sweep into DIR/plots/."""
     from .plots import plot_run

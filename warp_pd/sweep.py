@@ -26,9 +26,11 @@ from .config import LoadedScenario, load_scenario, parse_override
 from .errors import ConfigError, WarpPdError
 
 # Grid keys that are not scenario fields: the ice thickness as whole lattice layers at the
-# scenario's spacing (the paper's 3, 4, 5, 6 layers), or in metres (rounded to whole layers).
+# scenario's spacing (the paper's 3, 4, 5, 6 layers), or in metres (rounded to whole layers);
+# the time step as a fraction of the case's sharp stable limit 2/omega_max.
 LAYERS_KEY = "body.layers"
 THICKNESS_KEY = "body.thickness_m"
+DT_FRACTION_KEY = "time.dt_fraction"
 
 # What sweep.csv gathers from each summary, beside the case's own columns.
 SUMMARY_KEYS = ("F_max_N", "F_mean_N", "u_max_m", "u_mean_m", "a_max_m_s2", "v_mean_abs_m_s",
@@ -125,18 +127,54 @@ def _slug(raw: str) -> str:
     return keep[:40]
 
 
-def make_cases(base: LoadedScenario, grid: list[tuple[str, list[str]]], sets: list[str]) -> list[Case]:
+def spacing_overrides(base: LoadedScenario, raw: str) -> list[str]:
+    """`body.spacing_m=dx` on a body given by size_m and points: the points that fill the same
+    box at that spacing (each edge rounded to whole spacings)."""
+    body = base.config.body
+    dx = parse_override(f"v={raw}")[1]
+    if not isinstance(dx, (int, float)) or dx <= 0:
+        raise ConfigError("body.spacing_m", f"must be a positive number, got {raw!r}")
+    if "points" not in _scenario_table(base)["body"]:
+        return [f"body.spacing_m={raw}"]
+    n = [max(1, int(round(sz / dx))) for sz in body.size_m]
+    return [f"body.points=[{n[0]}, {n[1]}, {n[2]}]", f"body.size_m=[{n[0] * dx!r}, {n[1] * dx!r}, {n[2] * dx!r}]"]
+
+
+def dt_fraction_override(scenario: str, overrides: list[str], raw: str) -> str:
+    """`time.dt_s` at a fraction of the sharp stable limit of the case as built with `overrides`
+    (and of the oscillator's own limit), from the matrix-free Lanczos estimate on the CPU."""
+    from .model import build_model
+    from .runner import resolve_device
+    from .stability import stable_steps
+
+    frac = parse_override(f"v={raw}")[1]
+    if not isinstance(frac, (int, float)) or frac <= 0:
+        raise ConfigError(DT_FRACTION_KEY, f"must be a positive number, got {raw!r}")
+    config = load_scenario(scenario, overrides).config
+    steps = stable_steps(build_model(config, resolve_device("cpu")))
+    return f"time.dt_s={frac * min(steps.sharp_s, steps.sdof_s)!r}"
+
+
+def make_cases(base: LoadedScenario, grid: list[tuple[str, list[str]]], sets: list[str],
+               scenario: str | None = None) -> list[Case]:
     keys = [k for k, _ in grid]
     if LAYERS_KEY in keys and THICKNESS_KEY in keys:
         raise ConfigError(THICKNESS_KEY, f"give the thickness either as {LAYERS_KEY} or as {THICKNESS_KEY}")
     cases = []
     for i, combo in enumerate(itertools.product(*(vals for _, vals in grid))):
         overrides = list(sets)
+        fraction = None
         for key, raw in zip(keys, combo):
             if key in (LAYERS_KEY, THICKNESS_KEY):
                 overrides += thickness_overrides(base, key, raw)
+            elif key == "body.spacing_m":
+                overrides += spacing_overrides(base, raw)
+            elif key == DT_FRACTION_KEY:
+                fraction = raw
             else:
                 overrides.append(f"{key}={raw}")
+        if fraction is not None:  # last: the limit depends on the case's lattice and material
+            overrides.append(dt_fraction_override(scenario or base.source, overrides, fraction))
         cases.append(Case(index=i, values=tuple(zip(keys, combo)), overrides=tuple(overrides)))
     return cases
 
@@ -232,7 +270,7 @@ class Sweep:
 
     def tasks(self) -> list[Task]:
         base = load_scenario(self.scenario, list(self.sets))
-        cases = make_cases(base, self.grid, self.sets)  # a case with a bad value fails alone, when it runs
+        cases = make_cases(base, self.grid, self.sets, self.scenario)  # a case with a bad value fails alone, when it runs
         threads = None
         if self.device == "cpu" and (self.workers > 1 or self.scheduler):
             threads = max(1, (os.cpu_count() or 1) // max(self.workers, 1))

@@ -1,0 +1,102 @@
+"""`warp-pd study`: a scenario over a ladder of settings, each rung's cost against its error.
+
+The rungs are the cases of a sweep (so a study resumes like one). Each rung's metrics come
+from `accuracy.case_metrics`; a metric's error is measured against its closed form where the
+scenario has one, else against the reference rung: the last one of the ladder, so list the
+values coarse to fine (for fp32 vs fp64, give float64 last).
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+from .accuracy import case_metrics
+from .errors import WarpPdError
+from .sweep import Sweep, parse_grid
+
+
+def study_rows(records: list[dict], out: Path) -> list[dict]:
+    done = [r for r in records if r["status"] != "failed"]
+    if not done:
+        raise WarpPdError("no rung of the study finished")
+    metrics = {r["case"]: case_metrics(out / r["case"]) for r in done}
+    reference = done[-1]["case"]
+    rows = []
+    for r in records:
+        row = {"case": r["case"], **{k: r[k] for k in r if "." in k}, "status": r["status"],
+               "particles": r.get("particles"), "steps": r.get("steps"), "wall_s": r.get("wall_s"),
+               "device": r.get("device_name")}
+        for name, (value, closed) in metrics.get(r["case"], {}).items():
+            ref_value, ref_label = (closed, "closed form") if closed is not None else (
+                metrics[reference][name][0], f"rung {reference}")
+            row[name] = value
+            row[f"{name}_reference"] = ref_value
+            row[f"{name}_reference_is"] = ref_label
+            row[f"{name}_error"] = (abs(value - ref_value) / abs(ref_value)
+                                    if value is not None and ref_value not in (None, 0) else None)
+        if r["status"] == "failed":
+            row["error_message"] = r["error"]
+        rows.append(row)
+    return rows
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+def write_study(out: Path, rows: list[dict]) -> list[Path]:
+    cols: list[str] = []
+    for r in rows:
+        cols += [k for k in r if k not in cols]
+    with open(out / "study.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=cols)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: "" if r.get(k) is None else r.get(k) for k in cols})
+    shown = [c for c in cols if not c.endswith("_reference_is") and c != "error_message"]
+    lines = ["| " + " | ".join(shown) + " |", "|" + "---|" * len(shown)]
+    lines += ["| " + " | ".join(_fmt(r.get(c)) for c in shown) + " |" for r in rows]
+    refs = sorted({f"{c[:-len('_reference_is')]}: {r[c]}" for r in rows for c in r if c.endswith("_reference_is")})
+    lines += ["", "References: " + "; ".join(refs)]
+    (out / "study.md").write_text("\n".join(lines) + "\n")
+    return [out / "study.csv", out / "study.md", pareto_plot(out, rows)]
+
+
+def pareto_plot(out: Path, rows: list[dict]) -> Path:
+    """Wall time against error, one line per metric, each rung labelled with its settings."""
+    from .plots import _pyplot
+
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 4.5), constrained_layout=True)
+    metrics = [k[:-len("_error")] for k in rows[0] if k.endswith("_error")] if rows else []
+    for name in metrics:
+        pts = [(r["wall_s"], r[f"{name}_error"], r["case"]) for r in rows
+               if r.get(f"{name}_error") is not None and r.get("wall_s")]
+        pts = [p for p in pts if p[1] > 0]  # the reference rung itself has no error to plot
+        if not pts:
+            continue
+        ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o-", label=name)
+        for w, e, case in pts:
+            ax.annotate(case.split("-", 1)[1], (w, e), fontsize=6, alpha=0.7)
+    ax.set_xlabel("wall time of the run [s]")
+    ax.set_ylabel("relative error [-]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    ax.set_title("cost against error")
+    path = out / "pareto.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def run_study(scenario: str, vary: list[str], out: Path, sets: list[str] | None = None, device: str = "cpu",
+              duration_s: float | None = None, say=print) -> tuple[list[dict], list[Path]]:
+    sweep = Sweep(scenario, parse_grid(vary), Path(out), list(sets or []), device, duration_s)
+    records = sweep.run(say=say)
+    rows = study_rows(records, Path(out))
+    return rows, write_study(Path(out), rows)
