@@ -133,3 +133,18 @@ def test_resume_refuses_a_changed_scenario(reference):
     forced = cli("resume", str(out), "--force")
     assert forced.wait(timeout=600) == 0, forced.stderr.read()
     assert json.loads((out / "summary.json").read_text())["steps"] == 3000
+
+
+@pytest.mark.skipif(DEVICES != ["cpu", "cuda:0"], reason="needs both devices")
+def test_a_cpu_checkpoint_resumes_on_cuda(reference):
+    """The CPU stores bond slots point-major, CUDA bond-major: resume rearranges them. The
+    resumed CUDA run must match the CPU run as closely as CPU and CUDA runs agree anyway."""
+    root, summary, _ = reference
+    out, proc = start_and_stop(root, "moved", signal.SIGTERM)
+    assert proc.returncode == 3
+    done = subprocess.run([sys.executable, "-m", "warp_pd.cli", "resume", str(out), "--quiet", "--device", "cuda:0"],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    resumed = json.loads((out / "summary.json").read_text())
+    assert resumed["broken_bonds"] == pytest.approx(summary["broken_bonds"], rel=0.02)
+    assert resumed["F_max_N"] == pytest.approx(summary["F_max_N"], rel=0.05)

@@ -276,6 +276,7 @@ class Run:
 
     def continue_from(self, out: Path, arrays: dict[str, np.ndarray], attrs: dict) -> dict:
         """Go on with a run from a checkpoint's arrays, to its planned end."""
+        arrays = self._bond_layout_of_this_device(arrays, attrs)
         for name, arr in self.state.arrays().items():
             if name not in arrays or arrays[name].shape != arr.numpy().shape:
                 raise WarpPdError(f"the checkpoint's {name} does not fit this model; was the scenario changed?")
@@ -294,8 +295,23 @@ class Run:
                            f"(t = {start * self.model.dt_s:.6g} s)")
         return self._loop(out, writer, snaps, start, float(attrs["wall_s"]))
 
+    def _bond_layout_of_this_device(self, arrays: dict, attrs: dict) -> dict:
+        """Per-slot arrays of a checkpoint from the other device's layout (bond-major on CUDA,
+        point-major on the CPU) rearranged into this model's."""
+        m = self.model
+        saved = (int(attrs.get("slot_stride", m.slot_stride)), int(attrs.get("point_stride", m.point_stride)))
+        if saved == (m.slot_stride, m.point_stride) or m.max_bonds * m.n_points <= 1:
+            return arrays
+        out = dict(arrays)
+        for name in ("bond_alive", "plastic_stretch"):
+            if name in out and out[name].size == m.max_bonds * m.n_points:
+                grid = out[name].reshape(m.max_bonds, m.n_points) if saved[0] == m.n_points and saved[1] == 1 \
+                    else out[name].reshape(m.n_points, m.max_bonds).T
+                out[name] = np.ascontiguousarray(grid if m.slot_stride == m.n_points else grid.T).ravel()
+        return out
+
     def _checkpoint(self, out: Path, step: int, snaps, wall_s: float) -> None:
-        attrs = {"step": step, "snapshot_index": snaps.index if snaps is not None else 0, "wall_s": wall_s,
+        attrs = {"step": step, "slot_stride": self.model.slot_stride, "point_stride": self.model.point_stride, "snapshot_index": snaps.index if snaps is not None else 0, "wall_s": wall_s,
                  "scenario_toml": self.loaded.text, "scenario_source": self.loaded.source,
                  "device": self.model.device, "particles": self.model.n_points,
                  "written_at": _dt.datetime.now().isoformat(timespec="seconds"), **_versions()}
