@@ -148,3 +148,20 @@ def test_a_cpu_checkpoint_resumes_on_cuda(reference):
     resumed = json.loads((out / "summary.json").read_text())
     assert resumed["broken_bonds"] == pytest.approx(summary["broken_bonds"], rel=0.02)
     assert resumed["F_max_N"] == pytest.approx(summary["F_max_N"], rel=0.05)
+
+
+def test_bond_slots_are_rearranged_between_layouts():
+    from types import SimpleNamespace
+
+    from warp_pd.runner import rearrange_bond_slots
+
+    n, nb = 5, 3
+    # slot k of point i holds 10 i + k
+    point_major = np.array([10 * i + k for i in range(n) for k in range(nb)])
+    bond_major = np.array([10 * i + k for k in range(nb) for i in range(n)])
+    cuda = SimpleNamespace(n_points=n, max_bonds=nb, slot_stride=n, point_stride=1)
+    cpu = SimpleNamespace(n_points=n, max_bonds=nb, slot_stride=1, point_stride=nb)
+    moved = rearrange_bond_slots({"plastic_stretch": point_major, "u": np.zeros(3)}, (1, nb), cuda)
+    assert np.array_equal(moved["plastic_stretch"], bond_major) and moved["u"].shape == (3,)
+    back = rearrange_bond_slots({"bond_alive": bond_major}, (n, 1), cpu)
+    assert np.array_equal(back["bond_alive"], point_major)

@@ -133,6 +133,21 @@ def warn(text: str) -> None:
     print(f"warning: {text}", file=sys.stderr, flush=True)
 
 
+def rearrange_bond_slots(arrays: dict, saved: tuple[int, int], model: Model) -> dict:
+    """A checkpoint's per-slot arrays, written with strides `saved` (bond-major on CUDA,
+    point-major on the CPU), in `model`'s layout."""
+    m = model
+    if saved == (m.slot_stride, m.point_stride):
+        return arrays
+    out = dict(arrays)
+    for name in ("bond_alive", "plastic_stretch"):
+        if name in out and out[name].size == m.max_bonds * m.n_points:
+            bond_major = saved == (m.n_points, 1)
+            grid = out[name].reshape(m.max_bonds, m.n_points) if bond_major else out[name].reshape(m.n_points, m.max_bonds).T
+            out[name] = np.ascontiguousarray(grid if m.slot_stride == m.n_points else grid.T).ravel()
+    return out
+
+
 class Run:
     """One run of a scenario, from a validated config to its output directory."""
 
@@ -276,7 +291,9 @@ class Run:
 
     def continue_from(self, out: Path, arrays: dict[str, np.ndarray], attrs: dict) -> dict:
         """Go on with a run from a checkpoint's arrays, to its planned end."""
-        arrays = self._bond_layout_of_this_device(arrays, attrs)
+        saved = (int(attrs.get("slot_stride", self.model.slot_stride)),
+                 int(attrs.get("point_stride", self.model.point_stride)))
+        arrays = rearrange_bond_slots(arrays, saved, self.model)
         for name, arr in self.state.arrays().items():
             if name not in arrays or arrays[name].shape != arr.numpy().shape:
                 raise WarpPdError(f"the checkpoint's {name} does not fit this model; was the scenario changed?")
@@ -294,21 +311,6 @@ class Run:
         _say(self.options, f"resuming {out} at step {start:,} of {self.sched.n_steps:,} "
                            f"(t = {start * self.model.dt_s:.6g} s)")
         return self._loop(out, writer, snaps, start, float(attrs["wall_s"]))
-
-    def _bond_layout_of_this_device(self, arrays: dict, attrs: dict) -> dict:
-        """Per-slot arrays of a checkpoint from the other device's layout (bond-major on CUDA,
-        point-major on the CPU) rearranged into this model's."""
-        m = self.model
-        saved = (int(attrs.get("slot_stride", m.slot_stride)), int(attrs.get("point_stride", m.point_stride)))
-        if saved == (m.slot_stride, m.point_stride) or m.max_bonds * m.n_points <= 1:
-            return arrays
-        out = dict(arrays)
-        for name in ("bond_alive", "plastic_stretch"):
-            if name in out and out[name].size == m.max_bonds * m.n_points:
-                grid = out[name].reshape(m.max_bonds, m.n_points) if saved[0] == m.n_points and saved[1] == 1 \
-                    else out[name].reshape(m.n_points, m.max_bonds).T
-                out[name] = np.ascontiguousarray(grid if m.slot_stride == m.n_points else grid.T).ravel()
-        return out
 
     def _checkpoint(self, out: Path, step: int, snaps, wall_s: float) -> None:
         attrs = {"step": step, "slot_stride": self.model.slot_stride, "point_stride": self.model.point_stride, "snapshot_index": snaps.index if snaps is not None else 0, "wall_s": wall_s,
