@@ -140,9 +140,9 @@ def spacing_overrides(base: LoadedScenario, raw: str) -> list[str]:
     return [f"body.points=[{n[0]}, {n[1]}, {n[2]}]", f"body.size_m=[{n[0] * dx!r}, {n[1] * dx!r}, {n[2] * dx!r}]"]
 
 
-def dt_fraction_override(scenario: str, overrides: list[str], raw: str) -> str:
+def dt_fraction_override(scenario: str, overrides: list[str], raw: str, device: str = "cpu") -> str:
     """`time.dt_s` at a fraction of the sharp stable limit of the case as built with `overrides`
-    (and of the oscillator's own limit), from the matrix-free Lanczos estimate on the CPU."""
+    (and of the oscillator's own limit), from the matrix-free Lanczos estimate on `device`."""
     from .model import build_model
     from .runner import resolve_device
     from .stability import stable_steps
@@ -151,12 +151,12 @@ def dt_fraction_override(scenario: str, overrides: list[str], raw: str) -> str:
     if not isinstance(frac, (int, float)) or frac <= 0:
         raise ConfigError(DT_FRACTION_KEY, f"must be a positive number, got {raw!r}")
     config = load_scenario(scenario, overrides).config
-    steps = stable_steps(build_model(config, resolve_device("cpu")))
+    steps = stable_steps(build_model(config, resolve_device(device)))
     return f"time.dt_s={frac * min(steps.sharp_s, steps.sdof_s)!r}"
 
 
 def make_cases(base: LoadedScenario, grid: list[tuple[str, list[str]]], sets: list[str],
-               scenario: str | None = None) -> list[Case]:
+               scenario: str | None = None, device: str = "cpu") -> list[Case]:
     keys = [k for k, _ in grid]
     if LAYERS_KEY in keys and THICKNESS_KEY in keys:
         raise ConfigError(THICKNESS_KEY, f"give the thickness either as {LAYERS_KEY} or as {THICKNESS_KEY}")
@@ -174,7 +174,7 @@ def make_cases(base: LoadedScenario, grid: list[tuple[str, list[str]]], sets: li
             else:
                 overrides.append(f"{key}={raw}")
         if fraction is not None:  # last: the limit depends on the case's lattice and material
-            overrides.append(dt_fraction_override(scenario or base.source, overrides, fraction))
+            overrides.append(dt_fraction_override(scenario or base.source, overrides, fraction, device))
         cases.append(Case(index=i, values=tuple(zip(keys, combo)), overrides=tuple(overrides)))
     return cases
 
@@ -270,7 +270,7 @@ class Sweep:
 
     def tasks(self) -> list[Task]:
         base = load_scenario(self.scenario, list(self.sets))
-        cases = make_cases(base, self.grid, self.sets, self.scenario)  # a case with a bad value fails alone, when it runs
+        cases = make_cases(base, self.grid, self.sets, self.scenario, self.device)  # a case with a bad value fails alone, when it runs
         threads = None
         if self.device == "cpu" and (self.workers > 1 or self.scheduler):
             threads = max(1, (os.cpu_count() or 1) // max(self.workers, 1))
