@@ -28,7 +28,7 @@ from .progress import Progress
 from .series import SeriesLayout
 from .signals import StopRequest
 from .solver import Stepper
-from .stability import StableSteps, check_time_step, stable_steps
+from .stability import StableSteps, check_cylinder_advance, check_time_step, stable_steps
 from .state import State, new_state
 
 
@@ -155,6 +155,7 @@ class Run:
         self.loaded, self.options = loaded, options
         self.config = loaded.config
         self.device = resolve_device(options.device)
+        check_cylinder_advance(self.config)
         self.sched = schedule(self.config)
         self.model = build_model(self.config, self.device)
         self.steps: StableSteps = stable_steps(self.model)

@@ -99,3 +99,17 @@ def check_time_step(dt: float, steps: StableSteps, allow_unstable: bool) -> list
         warnings.append(f"time.dt_s = {dt:.4g} s is above Eq 20's conservative bound {steps.eq20_s:.4g} s but "
                         f"below the sharp limit {steps.sharp_s:.4g} s ({dt / steps.sharp_s:.0%} of it)")
     return warnings
+
+
+def check_cylinder_advance(config) -> None:
+    """Refuse a cylinder that moves more than one lattice spacing per step: relocation would
+    push contacting points past their neighbours within a single step, which the explicit
+    bond forces cannot follow (the crushed layer is then an artefact of dt, not of the ice)."""
+    dx, dt = config.body.dx, config.time.dt_s
+    for name, cyl in config.cylinders.items():
+        advance = cyl.speed_m_s * dt
+        if advance > dx:
+            raise StabilityError(
+                f"cylinders.{name} advances {advance:.4g} m per step (speed {cyl.speed_m_s:g} m/s x dt {dt:g} s), "
+                f"more than the lattice spacing dx = {dx:.4g} m; reduce time.dt_s below {dx / cyl.speed_m_s:.4g} s "
+                "or the speed")

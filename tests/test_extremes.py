@@ -1,0 +1,87 @@
+"""Stability at the extremes: each case either runs with bounded output or is refused up front
+with a message naming the limit it violates; never a silent NaN.
+
+A small sheet (2.6 m x 2.6 m, the base case's dx) and 0.04 s of contact keep each run short.
+Bound on the load: the contact pressure cannot exceed the acoustic impact pressure rho c v plus
+the crushing strength sigma_c, over the contact area D T (c = sqrt(E/rho)); a factor of 3
+allows for the lattice's stress concentrations at first contact.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from warp_pd.config import load_scenario
+from warp_pd.errors import StabilityError
+from warp_pd.runner import RunOptions, run_scenario, with_duration
+
+SMALL = ["body.points=[30, 30, 3]", "body.size_m=[2.6, 2.6, 0.26]", "cylinders.structure.center_m=[3.6, 1.3, 0.0]",
+         "output.snapshot_interval_s=0.0", "output.flush_interval_s=0.01"]
+
+
+def run(tmp_path, *sets, duration=0.04):
+    loaded = with_duration(load_scenario("ice_column", SMALL + list(sets)), duration)
+    return loaded.config, run_scenario(loaded, RunOptions(device="cpu", out_dir=tmp_path / "run", quiet=True))
+
+
+def load_bound(config, speed) -> float:
+    m = config.material
+    c = math.sqrt(m.youngs_modulus_Pa / m.density_kg_m3)
+    area = config.cylinders["structure"].diameter_m * config.body.shape[2] * config.body.dx
+    return 3.0 * (m.density_kg_m3 * c * speed + m.compressive_strength_Pa) * area
+
+
+def assert_bounded(config, summary, speed):
+    for k in ("F_max_N", "F_mean_N", "u_max_m", "a_max_m_s2"):
+        assert np.isfinite(summary[k]), k
+    assert 0 <= summary["F_max_N"] < load_bound(config, speed)
+
+
+@pytest.mark.parametrize("speed", [0.01, 10.0])
+def test_ice_speed_extremes_stay_bounded(tmp_path, speed):
+    # 0.01 m/s would need 1 s to close the 1 cm gap: start in contact instead
+    config, summary = run(tmp_path, f"cylinders.structure.speed_m_s={speed}", "cylinders.structure.standoff_m=0.0")
+    assert_bounded(config, summary, speed)
+    assert summary["F_max_N"] > 0
+
+
+@pytest.mark.parametrize("layers", [1, 2])
+def test_one_and_two_layer_sheets_stay_bounded(tmp_path, layers):
+    config, summary = run(tmp_path, f"body.points=[30, 30, {layers}]", f"body.size_m=[2.6, 2.6, {layers * 2.6 / 30!r}]")
+    assert_bounded(config, summary, 0.5)
+
+
+def test_soft_ice_runs_and_stiff_ice_is_refused_at_the_base_dt(tmp_path):
+    config, summary = run(tmp_path, "material.youngs_modulus_Pa=0.1e9")
+    assert_bounded(config, summary, 0.5)
+    # E = 10 GPa: the sharp limit scales as 1/sqrt(E), to ~0.42e-4 s, below dt = 1e-4 s
+    with pytest.raises(StabilityError, match="sharp stable limit"):
+        run(tmp_path / "stiff", "material.youngs_modulus_Pa=10e9")
+    config, summary = run(tmp_path / "stiff_ok", "material.youngs_modulus_Pa=10e9", "time.dt_s=3e-5")
+    assert_bounded(config, summary, 0.5)
+
+
+@pytest.mark.parametrize("stiffness", [1e6, 1e11])
+def test_structure_stiffness_extremes_stay_bounded(tmp_path, stiffness):
+    config, summary = run(tmp_path, f"cylinders.structure.sdof.stiffness_N_m={stiffness}")
+    assert_bounded(config, summary, 0.5)
+    # the structure moves no more than the static deflection under the largest load, twice over
+    assert abs(summary["u_max_m"]) <= 2.0 * summary["F_max_N"] / stiffness + 1e-12
+
+
+def test_a_structure_too_light_for_dt_is_refused(tmp_path):
+    # M = 1 kg, K = 5e8 N/m: 2/omega = 2/sqrt(5e8) = 8.9e-5 s < dt = 1e-4 s
+    with pytest.raises(StabilityError, match="oscillator"):
+        run(tmp_path, "cylinders.structure.sdof.mass_kg=1.0")
+
+
+def test_a_barely_touching_cylinder_runs(tmp_path):
+    config, summary = run(tmp_path, "cylinders.structure.standoff_m=0.0", duration=0.005)
+    assert_bounded(config, summary, 0.5)
+
+
+def test_a_cylinder_advancing_a_horizon_per_step_is_refused(tmp_path):
+    # delta = 0.26 m per 1e-4 s step: 2600 m/s
+    with pytest.raises(StabilityError, match="more than the lattice spacing"):
+        run(tmp_path, "cylinders.structure.speed_m_s=2600.0")
