@@ -19,6 +19,7 @@ from pathlib import Path
 
 import h5py
 
+from warp_pd.accuracy import beam_stiffness_theory
 from warp_pd.config import load_scenario
 from warp_pd.failure import failure_summary
 from warp_pd.runner import RunOptions, run_scenario
@@ -51,8 +52,9 @@ def beam_overrides(height_points: int, rate: float) -> list[str]:
 def theory():
     """Failure load 2 sigma b h^2 / (3 L) and Timoshenko stiffness (kappa = 5/6, nu = 1/4)."""
     inertia = B * H**3 / 12
-    k = 1.0 / (SPAN**3 / (48 * E * inertia) + SPAN / (4 * (5 / 6) * (E / 2.5) * B * H))
-    sigma_t = load_scenario("three_point_bending").config.material.tensile_strength_from_flexural(H)
+    config = load_scenario("three_point_bending").config
+    k = beam_stiffness_theory(config)
+    sigma_t = config.material.tensile_strength_from_flexural(H)
     return {"P_sigma_t_N": 2 * sigma_t * B * H**2 / (3 * SPAN), "P_sigma_f_N": 2 * 2.5e6 * B * H**2 / (3 * SPAN),
             "k_N_per_m": k, "k_bending_only_N_per_m": 48 * E * inertia / SPAN**3}
 

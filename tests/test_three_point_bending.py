@@ -57,12 +57,16 @@ COARSE = ["body.spacing_m=0.014", "body.points=[47, 5, 5]", "cylinders.pin.cente
           "time.dt_s=5e-6", "output.snapshot_interval_s=0.0", "output.flush_interval_s=0.002"]
 
 
-def timoshenko_stiffness(L=0.6, b=0.07, h=0.07):
-    """P/delta of a simply supported beam under a mid-span load, with the shear term:
-    delta = P L^3 / (48 E I) + P L / (4 kappa G A), kappa = 5/6, G = E / (2 (1 + 1/4))."""
-    inertia = b * h**3 / 12
-    shear = 4 * (5 / 6) * (E / 2.5) * b * h
-    return 1.0 / (L**3 / (48 * E * inertia) + L / shear)
+def timoshenko_stiffness():
+    """P/delta of the simply supported beam (L = 0.6 m, b = h = 0.07 m) under a mid-span load,
+    with the shear term: delta = P L^3 / (48 E I) + P L / (4 kappa G A), kappa = 5/6,
+    G = E / (2 (1 + 1/4)); about 2.909e6 N/m."""
+    from warp_pd.accuracy import beam_stiffness_theory
+
+    k = beam_stiffness_theory(load_scenario("three_point_bending", COARSE).config)
+    inertia = 0.07**4 / 12
+    assert k == pytest.approx(1.0 / (0.6**3 / (48 * E * inertia) + 0.6 / (4 * (5 / 6) * (E / 2.5) * 0.07**2)))
+    return k
 
 
 @pytest.fixture(scope="module")

@@ -78,12 +78,6 @@ def parse_grid(items: list[str]) -> list[tuple[str, list[str]]]:
     return grid
 
 
-def _scenario_table(loaded: LoadedScenario) -> dict:
-    import tomllib
-
-    return tomllib.loads(loaded.text)
-
-
 def thickness_overrides(base: LoadedScenario, key: str, raw: str) -> list[str]:
     """`--set` items giving the body `n` layers at the base scenario's spacing.
 
@@ -102,8 +96,7 @@ def thickness_overrides(base: LoadedScenario, key: str, raw: str) -> list[str]:
         n = max(1, int(round(value / dx)))
     nx, ny, _ = body.shape
     sx, sy = nx * dx, ny * dx
-    table = _scenario_table(base)["body"]
-    if "points" in table:
+    if body.points is not None:
         return [f"body.points=[{nx}, {ny}, {n}]", f"body.size_m=[{sx!r}, {sy!r}, {n * dx!r}]"]
     return [f"body.size_m=[{sx!r}, {sy!r}, {n * dx!r}]"]
 
@@ -134,7 +127,7 @@ def spacing_overrides(base: LoadedScenario, raw: str) -> list[str]:
     dx = parse_override(f"v={raw}")[1]
     if not isinstance(dx, (int, float)) or dx <= 0:
         raise ConfigError("body.spacing_m", f"must be a positive number, got {raw!r}")
-    if "points" not in _scenario_table(base)["body"]:
+    if body.points is None:
         return [f"body.spacing_m={raw}"]
     n = [max(1, int(round(sz / dx))) for sz in body.size_m]
     return [f"body.points=[{n[0]}, {n[1]}, {n[2]}]", f"body.size_m=[{n[0] * dx!r}, {n[1] * dx!r}, {n[2] * dx!r}]"]
