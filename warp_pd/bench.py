@@ -15,10 +15,9 @@ import time
 import numpy as np
 import warp as wp
 
-from .config import load_scenario
+from .config import Scenario, load_scenario
 from .model import Model, build_model
 from .schema import parse
-from .config import Scenario
 from .solver import Stepper
 from .state import State, new_state
 
@@ -167,7 +166,7 @@ def run_bench(device: str, sizes: list[int], precisions: list[str], ice: bool = 
             if precision == "float32" and case.startswith("block") and rec["particles"] <= lammps_max:
                 from .bench_baselines import lammps_baseline
 
-                base = lammps_baseline(config, min_time_s)
+                base = lammps_baseline(config, rec["bonds"], min_time_s)
                 if base is not None:
                     base["ratio_warp_pd_over_this"] = base["step_s"] / rec["step_s"]
                     records.append(base)

@@ -97,12 +97,13 @@ def _load_lammps():
     return lammps
 
 
-def lammps_baseline(config: Scenario, min_time_s: float = 1.0, threads: int | None = None) -> dict | None:
+def lammps_baseline(config: Scenario, bonds: int, min_time_s: float = 1.0, threads: int | None = None) -> dict | None:
     """LAMMPS `peri/pmb` (with the OPENMP package's threads) on the same cube lattice.
 
     PMB has the constant micromodulus c = 18 K/(pi delta^4) and a tensile critical stretch;
     the block is precompressed like warp-pd's. Setup and the bond family build are excluded:
-    `run 0` first, then timed runs with `pre no post no`.
+    `run 0` first, then timed runs with `pre no post no`. `bonds`: the directed bonds of the
+    same lattice and horizon (warp-pd's count; LAMMPS's bond family holds the same pairs).
     """
     lammps = _load_lammps()
     if lammps is None:
@@ -148,8 +149,6 @@ run 10 post no
         wall += time.perf_counter() - t0
         steps += chunk
         chunk = min(chunk * 2, 1000)
-    # Directed bonds of the same lattice and horizon (LAMMPS's bond family holds exactly these).
-    bonds = len(_pairs(lattice_points(body), body.horizon_ratio * dx)[0])
     lmp.close()
     step_s = wall / steps
     return {"baseline": f"lammps-{threads}t", "device": "cpu", "device_name": f"LAMMPS peri/pmb/omp, {threads} threads",
