@@ -33,7 +33,7 @@ def test_scenario_builds_as_specified(device):
     assert b.load_direction_host[b.names.index("pin")].tolist() == [0.0, 0.0, 1.0]  # reaction, upwards
 
 
-SPEED_FACTOR = 10  # the scenario's default pin speed over the test's 0.763 mm/s
+SPEED_FACTOR = 50  # the scenario's default pin speed over the test's 0.763 mm/s
 
 
 def test_tensile_strength_from_eq21_22():
@@ -126,7 +126,7 @@ def test_pin_force_is_the_sum_of_its_points_momentum_change(device):
     for _ in range(30):
         v_before = state.v.numpy().copy()
         step(model, state)
-        predicted = v_before + state.acc.numpy() * cfg.time.dt_s
+        predicted = v_before + state.acceleration() * cfg.time.dt_s
         # Eq 15-16: F = -sum_k rho V (v_corrected - v_predicted) / dt over the pin's points, along
         # z (in x the symmetry plane also resets velocities, which is no contact force)
         expected = -(mass * (state.v.numpy() - predicted))[top].sum(axis=0) / cfg.time.dt_s
