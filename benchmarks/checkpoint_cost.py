@@ -41,7 +41,7 @@ def main():
         series = {name: np.random.default_rng(0).random(rows) for name in units}
         for _ in range(args.repeat):
             t0 = time.perf_counter()
-            write_checkpoint(out, {k: a.numpy() for k, a in state.arrays().items()}, {"step": 0}, series)
+            write_checkpoint(out, {k: a.numpy() for k, a in state.saved_arrays().items()}, {"step": 0}, series)
             wall = time.perf_counter() - t0
             size = os.path.getsize(out / "checkpoint.h5") / 1e6
             print(f"{label}: {wall:.3f} s, {size:.1f} MB ({model.device}, {model.n_points:,} points, "

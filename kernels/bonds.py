@@ -7,6 +7,11 @@ consecutive words, point-major on the CPU (kernels/neighbors.py). Both direction
 bond are stored; each is evaluated from the same positions with the same arithmetic, so they
 break and yield together and the sum over a point's own bonds obeys Newton's third law
 without atomics.
+
+A small body has too few points to keep a GPU busy one thread a point, so `lanes` threads
+share each point's slots (lane l takes k = l, l + lanes, ...). Each lane writes its partial
+acceleration to acc[l * n + i], and the integrator adds the lanes in a fixed order: the sum
+needs no float atomics and stays the same run to run.
 """
 
 import functools
@@ -40,19 +45,23 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, comp
         sc: scalar,
         s_yield: scalar,
         first_point: wp.int32,
+        points_here: wp.int32,
+        lanes: wp.int32,
         slot: wp.int32,
         acc: wp.array(dtype=vec3),
         broken: wp.array(dtype=wp.int32),
         broken_total: wp.array(dtype=wp.int32),
         damage_sum: wp.array(dtype=wp.float64),
     ):
-        i = wp.tid() + first_point
+        t = wp.tid()
+        lane = t / points_here  # consecutive threads: consecutive points, one lane
+        i = t - lane * points_here + first_point
         base = i * point_stride
         xi_i = x0[i]
         u_i = u[i]
         f = vec3()
         newly = int(0)
-        for k in range(bond_count[i]):
+        for k in range(lane, bond_count[i], lanes):
             b = k * slot_stride + base
             if wp.static(damage):
                 if alive[b] == wp.uint8(0):
@@ -87,10 +96,10 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, comp
                 c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
             if r > scalar(0.0):
                 f += (c * elastic * volume / r) * y
-        acc[i] = f * inv_density
+        acc[lane * (acc.shape[0] / lanes) + i] = f * inv_density
         if wp.static(damage):
             if newly > 0:
-                broken[i] = broken[i] + newly
+                wp.atomic_add(broken, i, newly)  # lanes of one point may meet here
                 wp.atomic_add(broken_total, slot, newly)
                 wp.atomic_add(damage_sum, slot, wp.float64(newly) / wp.float64(bond_count[i]))
 
@@ -98,7 +107,8 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, comp
 
 
 def eval_bond_forces(model, state):
-    """acc <- sum_j f(eta, xi) V_j / rho for every point; breaks and yields bonds in place.
+    """acc <- sum_j f(eta, xi) V_j / rho for every point, in `model.bond_lanes` partial sums;
+    breaks and yields bonds in place.
 
     On the CPU, Warp runs a launch on one thread but releases the GIL meanwhile, so the points
     are split into `model.cpu_partitions` contiguous ranges launched from as many threads. Each
@@ -114,7 +124,8 @@ def eval_bond_forces(model, state):
 
     def launch(part):
         lo, hi = m.partition_bounds[part], m.partition_bounds[part + 1]
-        wp.launch(kernel, dim=hi - lo, inputs=inputs + [lo, part], outputs=outputs, device=m.device)
+        wp.launch(kernel, dim=(hi - lo) * m.bond_lanes, inputs=inputs + [lo, hi - lo, m.bond_lanes, part],
+                  outputs=outputs, device=m.device)
 
     if m.cpu_pool is None:
         launch(0)

@@ -1,5 +1,6 @@
 """Explicit central difference in leapfrog form (Eq 19):
 v(n+1/2) = v(n-1/2) + a(n) dt,  u(n+1) = u(n) + v(n+1/2) dt.
+a(n) arrives as `lanes` partial sums per point (kernels/bonds.py), added here in lane order.
 Points of a boundary set take the set's prescribed velocity in the components it prescribes
 (all three when fixed, one for a symmetry plane); the other components integrate freely.
 """
@@ -23,11 +24,16 @@ def integrate_kernel(scalar, has_bc: bool):
         bc_index: wp.array(dtype=wp.int32),
         bc_velocity: wp.array(dtype=vec3),
         bc_mask: wp.array(dtype=vec3),
+        lanes: wp.int32,
         dt: scalar,
         nonfinite: wp.array(dtype=wp.int32),
     ):
         i = wp.tid()
-        vi = v[i] + acc[i] * dt
+        n = v.shape[0]
+        a = acc[i]
+        for lane in range(1, lanes):
+            a += acc[lane * n + i]
+        vi = v[i] + a * dt
         if wp.static(has_bc):
             b = bc_index[i]
             if b >= 0:
@@ -47,7 +53,8 @@ def integrate(model, state):
     wp.launch(
         integrate_kernel(model.scalar, model.bc_index is not None),
         dim=model.n_points,
-        inputs=[state.u, state.v, state.acc, model.bc_index, model.bc_velocity, model.bc_mask, model.dt_s],
+        inputs=[state.u, state.v, state.acc, model.bc_index, model.bc_velocity, model.bc_mask, model.bond_lanes,
+                model.dt_s],
         outputs=[state.nonfinite],
         device=model.device,
     )

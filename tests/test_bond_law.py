@@ -30,7 +30,7 @@ def bond_force(cfg, model, state, s):
     state.u.assign(u)
     eval_bond_forces(model, state)
     c = model.c0 * (1 - model.dx_m**2 * model.inv_delta2)  # parabolic profile at |xi| = dx
-    return state.acc.numpy()[0, 0] * cfg.material.density_kg_m3 / (c * model.volume_m3)
+    return state.acceleration()[0, 0] * cfg.material.density_kg_m3 / (c * model.volume_m3)
 
 
 def test_elastic_plastic_path(device):

@@ -37,7 +37,7 @@ def test_relocation_and_momentum_force(device, axis):
         assert dist.min() >= radius * (1 - 1e-12)  # nobody is left inside
         moved = state.contacts.numpy()[0]
         # Eq 15-16, with v_before + a dt the predicted velocity (a = bond forces / rho)
-        predicted = v_before + state.acc.numpy() * dt
+        predicted = v_before + state.acceleration() * dt
         expected = -(cfg.material.density_kg_m3 * model.volume_m3 * (v_after - predicted)).sum(0) / dt
         assert state.body_force.numpy()[0] == pytest.approx(expected, rel=1e-9, abs=1e-9)
         if n == 0:

@@ -46,8 +46,37 @@ def test_cpu_partitions_give_identical_results():
         u += 1e-4 * np.sin(7.0 * x)  # and a smooth field, so every bond carries a force
         state.u.assign(u)
         eval_bond_forces(model, state)
-        results.append((state.acc.numpy().copy(), state.broken_count.numpy().copy(),
+        results.append((state.acceleration().copy(), state.broken_count.numpy().copy(),
                         state.broken_total.numpy().sum(), state.damage_sum.numpy().sum()))
     a, b = results
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]) and a[2] == b[2]
     assert a[3] == pytest.approx(b[3], rel=1e-14)  # the same terms, summed per partition
+
+
+def test_bond_lanes_give_the_same_forces(device):
+    # Lanes share each point's bonds; every bond is still evaluated once with the same
+    # arithmetic, so the break and yield decisions are identical and only the order of the force
+    # sum changes: |a_lanes - a_one| <= n_bonds * eps32 * max|a| (a bound on reordering a sum
+    # of <= 125 terms in float32, eps32 = 6e-8), here taken as 1e-5 max|a|.
+    results = []
+    for lanes in (1, 4, 32):
+        cfg = make_scenario(body={"points": [14, 10, 8]}, numerics={"bond_lanes": lanes})
+        model = build_model(cfg, device)
+        assert model.bond_lanes == lanes
+        state = new_state(model, 1)
+        x = model.x0_host
+        u = np.zeros_like(x)
+        u[x[:, 0] > x[:, 0].mean(), 0] = 0.05  # a crack plane
+        u += 2e-3 * np.sin(7.0 * x)  # beyond yield in compression in places
+        state.u.assign(u)
+        eval_bond_forces(model, state)
+        alive = state.bond_alive.numpy().copy()
+        results.append((state.acceleration(), state.broken_count.numpy().copy(), alive.sum(),
+                        state.plastic_stretch.numpy().copy() if state.plastic_stretch is not None else None))
+    ref = results[0]
+    assert ref[1].sum() > 0 and ref[0].any()
+    for acc, broken, alive, sp in results[1:]:
+        assert np.abs(acc - ref[0]).max() <= 1e-5 * np.abs(ref[0]).max()
+        assert np.array_equal(broken, ref[1]) and alive == ref[2]
+        if sp is not None:
+            assert np.array_equal(sp, ref[3])

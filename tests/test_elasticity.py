@@ -94,7 +94,7 @@ def test_bulk_force_quadratic_field(device, name, m):
     u[:, 0] = alpha * rel[:, 0] ** 2
     state.u.assign(u)
     eval_bond_forces(model, state)
-    force_density = cfg.material.density_kg_m3 * state.acc.numpy()[center]
+    force_density = cfg.material.density_kg_m3 * state.acceleration()[center]
     navier = 2.4 * E * alpha
     assert force_density[0] / navier == pytest.approx(force_quadrature_ratio(m, name), rel=1e-4)
     assert abs(force_density[1]) < 1e-6 * navier and abs(force_density[2]) < 1e-6 * navier

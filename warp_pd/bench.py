@@ -31,18 +31,18 @@ DX_M = 0.0867
 PRECOMPRESSION = 1.5e-3  # initial uniform strain of a block: beyond yield (1.19e-3), below s_c (3.45e-3)
 
 
-def block_scenario(points: int, precision: str) -> Scenario:
+def block_scenario(points: int, precision: str, lanes: int = 0) -> Scenario:
     """A free cube of about `points` points of the paper's ice with the full MP + damage law."""
     n = max(3, round(points ** (1.0 / 3.0)))
     return parse(Scenario, {
         "scenario": {"name": f"block-{n}^3"}, "material": ICE_MATERIAL,
         "body": {"points": [n, n, n], "spacing_m": DX_M, "horizon_ratio": 3.0},
         "time": {"dt_s": 5e-5, "duration_s": 1.0},
-        "numerics": {"precision": precision}, "output": {"snapshot_interval_s": 0.0}})
+        "numerics": {"precision": precision, "bond_lanes": lanes}, "output": {"snapshot_interval_s": 0.0}})
 
 
-def ice_scenario(precision: str) -> Scenario:
-    return load_scenario("ice_column", [f"numerics.precision=\"{precision}\""]).config
+def ice_scenario(precision: str, lanes: int = 0) -> Scenario:
+    return load_scenario("ice_column", [f"numerics.precision=\"{precision}\"", f"numerics.bond_lanes={lanes}"]).config
 
 
 def bytes_per_step(model: Model) -> float:
@@ -123,7 +123,7 @@ def bench_case(case: str, config: Scenario, device: str, min_time_s: float = 1.0
         "steps": steps, "step_s": step_s, "bond_updates_per_s": model.n_bonds / step_s,
         "simulated_s_per_wall_s": config.time.dt_s / step_s, "dt_s": config.time.dt_s,
         "bytes_per_bond_bond_arrays": bond_b, "bytes_per_bond_all_arrays": all_b,
-        "cpu_threads": model.partitions,
+        "cpu_threads": model.partitions, "bond_lanes": model.bond_lanes,
         "peak_memory_bytes": (wp.get_mempool_used_mem_high(dev) if is_cuda
                               else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024),
         "broken_fraction": (float(state.broken_total.numpy().sum()) / model.n_bonds if model.damage else 0.0),
@@ -146,24 +146,28 @@ def default_sizes(device: str) -> list[int]:
 
 
 def run_bench(device: str, sizes: list[int], precisions: list[str], ice: bool = True, numpy_max: int = 100_000,
-              lammps_max: int = 0, min_time_s: float = 1.0, bandwidth: float | None = None, say=print) -> list[dict]:
+              lammps_max: int = 0, min_time_s: float = 1.0, bandwidth: float | None = None, say=print,
+              lanes: tuple[int, ...] = (0,)) -> list[dict]:
+    """Every case at each precision and bond-lane count (0: the automatic choice); the
+    baselines once per case, beside its first timing."""
     records = []
-    for precision in precisions:
-        cases = [(f"block-{n:.0e}", block_scenario(n, precision)) for n in sizes]
+    for precision, lane in ((p, n) for p in precisions for n in lanes):
+        cases = [(f"block-{n:.0e}", block_scenario(n, precision, lane)) for n in sizes]
         if ice:
-            cases.append(("ice_column", ice_scenario(precision)))
+            cases.append(("ice_column", ice_scenario(precision, lane)))
+        baselines = lane == lanes[0]
         for case, config in cases:
             rec = bench_case(case, config, device, min_time_s, bandwidth)
             records.append(rec)
             say(format_record(rec))
-            if precision == "float32" and case.startswith("block") and rec["particles"] <= numpy_max:
+            if baselines and precision == "float32" and case.startswith("block") and rec["particles"] <= numpy_max:
                 from .bench_baselines import numpy_baseline
 
                 base = numpy_baseline(config, min_time_s)
                 base["ratio_warp_pd_over_this"] = base["step_s"] / rec["step_s"]
                 records.append(base)
                 say(format_record(base))
-            if precision == "float32" and case.startswith("block") and rec["particles"] <= lammps_max:
+            if baselines and precision == "float32" and case.startswith("block") and rec["particles"] <= lammps_max:
                 from .bench_baselines import lammps_baseline
 
                 base = lammps_baseline(config, rec["bonds"], min_time_s)
@@ -177,21 +181,23 @@ def run_bench(device: str, sizes: list[int], precisions: list[str], ice: bool = 
 
 def _precision_ratios(records: list[dict]) -> None:
     """fp64 step time over fp32 step time, per case, on each fp64 record."""
-    fp32 = {(r["case"], r["device"]): r for r in records if r["precision"] == "float32" and "baseline" not in r}
+    fp32 = {(r["case"], r["device"], r["bond_lanes"]): r for r in records
+            if r["precision"] == "float32" and "baseline" not in r}
     for r in records:
-        base = fp32.get((r["case"], r["device"]))
+        base = fp32.get((r["case"], r["device"], r.get("bond_lanes")))
         if r["precision"] == "float64" and base is not None and "baseline" not in r:
             r["fp64_over_fp32_step_time"] = r["step_s"] / base["step_s"]
 
 
-HEADER = (f"{'engine':<10}{'case':<12}{'prec':<8}{'points':>11}{'bonds':>14}{'b/pt':>6}{'nbr s':>8}"
+HEADER = (f"{'engine':<10}{'case':<12}{'prec':<8}{'lanes':>5}{'points':>11}{'bonds':>14}{'b/pt':>6}{'nbr s':>8}"
           f"{'warm s':>8}{'ms/step':>10}{'G bond/s':>10}{'sim s/s':>9}{'B/bond':>8}{'peak MB':>9}{'BW frac':>8}")
 
 
 def format_record(r: dict) -> str:
     bw = r.get("bandwidth_fraction")
-    return (f"{r.get('baseline', 'warp-pd'):<10}{r['case']:<12}{r['precision'][:7]:<8}{r['particles']:>11,}"
-            f"{r['bonds']:>14,}{r['bonds_per_point']:>6.0f}{r.get('neighbor_build_s', math.nan):>8.3f}"
+    return (f"{r.get('baseline', 'warp-pd'):<10}{r['case']:<12}{r['precision'][:7]:<8}{r.get('bond_lanes', '-'):>5}"
+            f"{r['particles']:>11,}{r['bonds']:>14,}{r['bonds_per_point']:>6.0f}"
+            f"{r.get('neighbor_build_s', math.nan):>8.3f}"
             f"{r.get('warmup_s', math.nan):>8.2f}{r['step_s'] * 1e3:>10.4g}{r['bond_updates_per_s'] / 1e9:>10.3f}"
             f"{r.get('simulated_s_per_wall_s', math.nan):>9.3g}{r.get('bytes_per_bond_all_arrays', math.nan):>8.2f}"
             f"{r.get('peak_memory_bytes', 0) / 2**20:>9.0f}{(bw if bw is not None else math.nan):>8.3f}")

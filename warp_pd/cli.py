@@ -221,6 +221,8 @@ def bench(
     lammps_max: int = typer.Option(100_000, help="largest block also timed with LAMMPS peri/pmb, if installed"),
     min_time: float = typer.Option(1.0, help="least wall time of each timing [s]"),
     peak_bandwidth: Optional[float] = typer.Option(None, help="the card's DRAM bandwidth [GB/s], if not known"),
+    lanes: List[int] = typer.Option([0], help="threads per point for the bond forces (numerics.bond_lanes); "
+                                              "0 for the automatic choice; several to compare"),
 ):
     """Time the step: bond updates per second, memory, bandwidth, against numpy and LAMMPS."""
     import json as _json
@@ -235,7 +237,8 @@ def bench(
                 raise WarpPdError(f"--precision must be float32 or float64, got {p!r}")
         typer.echo(HEADER)
         records = run_bench(dev, list(sizes) or default_sizes(dev), list(precision), ice, numpy_max, lammps_max,
-                            min_time, peak_bandwidth * 1e9 if peak_bandwidth else None, say=typer.echo)
+                            min_time, peak_bandwidth * 1e9 if peak_bandwidth else None, say=typer.echo,
+                            lanes=tuple(lanes))
     except WarpPdError as err:
         _fail(err)
     if json_ is not None:

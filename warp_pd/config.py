@@ -252,6 +252,9 @@ class Numerics:
     deterministic: bool = spec(
         "CUDA: add the contact forces (and damage sums) in Warp's deterministic mode, so repeated runs are "
         "bit-identical; the CPU always is", False)
+    bond_lanes: int = spec(
+        "threads sharing each point's bonds (1, 2, 4, ... 32); 0 picks: one on the CPU, on CUDA enough "
+        "that small bodies still fill the card", 0, choices=(0, 1, 2, 4, 8, 16, 32))
     stiffness_iterations: int = spec(
         "most matrix-free Lanczos iterations for the sharp stable time step (stops when converged)", 80,
         check=positive)

@@ -60,6 +60,7 @@ class Model:
     x0_host: np.ndarray  # float64 copy [m]
     bond_partner: wp.array  # int32, slot k of point i at k * slot_stride + i * point_stride
     deterministic: bool  # float atomics in Warp's deterministic mode
+    bond_lanes: int  # threads sharing each point's bond slots (CUDA); 1 on the CPU
     slot_stride: int
     point_stride: int
     bond_count: wp.array  # int32 per point
@@ -203,7 +204,8 @@ def build_model(config: Scenario, device: str) -> Model:
         horizon_m=delta, volume_m3=volume, density_kg_m3=mat.density_kg_m3,
         point_mass_kg=mat.density_kg_m3 * volume,
         x0=wp.array(x0_np, dtype=vec3_of(scalar), device=device), x0_host=points,
-        deterministic=config.numerics.deterministic, bond_partner=partner, slot_stride=slot_stride, point_stride=point_stride, bond_count=count, max_bonds=max_bonds, n_bonds=n_bonds,
+        deterministic=config.numerics.deterministic,
+        bond_lanes=choose_bond_lanes(config.numerics.bond_lanes, n, max_bonds, device), bond_partner=partner, slot_stride=slot_stride, point_stride=point_stride, bond_count=count, max_bonds=max_bonds, n_bonds=n_bonds,
         c0=micromodulus_scale(config), inv_delta2=1.0 / delta**2,
         parabolic=body.micromodulus == "parabolic", plastic=mat.plastic, damage=mat.damage,
         compressive_failure=mat.damage and math.isfinite(sc), s0=s0, sc=sc, s_yield=mat.yield_stretch,
@@ -215,6 +217,24 @@ def build_model(config: Scenario, device: str) -> Model:
         series_every_steps=config.output.series_every_steps, neighbor_build_s=neighbor_s,
         **_partitions(config, n, device),
     )
+
+
+# Threads a CUDA step should have in flight to hide the latency of the neighbour gathers.
+CUDA_THREADS_WANTED = 1 << 20
+
+
+def choose_bond_lanes(requested: int, n_points: int, max_bonds: int, device: str) -> int:
+    """Threads per point for the bond forces: `requested` if given (on any device), else one on
+    the CPU and on CUDA the smallest power of two that gives CUDA_THREADS_WANTED threads,
+    keeping at least 8 slots a thread."""
+    if requested:
+        return requested
+    if not wp.get_device(device).is_cuda:
+        return 1
+    lanes = 1
+    while lanes < 32 and n_points * lanes < CUDA_THREADS_WANTED and max_bonds >= 8 * lanes:
+        lanes *= 2
+    return lanes
 
 
 def _partitions(config: Scenario, n_points: int, device: str) -> dict:

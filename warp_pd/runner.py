@@ -295,7 +295,7 @@ class Run:
         saved = (int(attrs.get("slot_stride", self.model.slot_stride)),
                  int(attrs.get("point_stride", self.model.point_stride)))
         arrays = rearrange_bond_slots(arrays, saved, self.model)
-        for name, arr in self.state.arrays().items():
+        for name, arr in self.state.saved_arrays().items():
             if name not in arrays or arrays[name].shape != arr.numpy().shape:
                 raise WarpPdError(f"the checkpoint's {name} does not fit this model; was the scenario changed?")
             arr.assign(arrays[name])
@@ -318,7 +318,7 @@ class Run:
                  "scenario_toml": self.loaded.text, "scenario_source": self.loaded.source,
                  "device": self.model.device, "particles": self.model.n_points,
                  "written_at": _dt.datetime.now().isoformat(timespec="seconds"), **_versions()}
-        write_checkpoint(out, {k: a.numpy() for k, a in self.state.arrays().items()}, attrs, self._all_columns())
+        write_checkpoint(out, {k: a.numpy() for k, a in self.state.saved_arrays().items()}, attrs, self._all_columns())
 
     def _loop(self, out: Path, writer: SeriesWriter, snaps, start: int, wall_before: float) -> dict:
         opts, s = self.options, self.sched

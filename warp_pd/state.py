@@ -1,6 +1,6 @@
 """The State: everything that changes during a run, on the device.
 
-A checkpoint is a dump of `State.arrays()`; nothing time-varying lives anywhere else.
+A checkpoint is a dump of `State.saved_arrays()`; nothing time-varying lives anywhere else.
 Arrays a scene does not need (plastic stretch without plasticity, bond flags without damage)
 are not allocated.
 """
@@ -20,7 +20,7 @@ from .model import Model
 class State:
     u: wp.array  # displacement at the current time level [m]
     v: wp.array  # velocity at the previous half step [m/s]
-    acc: wp.array  # acceleration of the last force evaluation [m/s^2]
+    acc: wp.array  # acceleration of the last force evaluation, in bond_lanes partial sums [m/s^2]
     bond_alive: wp.array | None  # uint8 per bond slot, 1 while intact
     plastic_stretch: wp.array | None  # s_p per bond slot [-]
     broken_count: wp.array | None  # broken bonds per point [-]
@@ -36,6 +36,19 @@ class State:
 
     def arrays(self) -> dict[str, wp.array]:
         return {f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None}
+
+    def saved_arrays(self) -> dict[str, wp.array]:
+        """What a checkpoint keeps: all but the acceleration, which each step recomputes first
+        (and whose lane count depends on the device)."""
+        return {k: a for k, a in self.arrays().items() if k != "acc"}
+
+    def acceleration(self) -> np.ndarray:
+        """The last force evaluation's acceleration per point, (n, 3) [m/s^2]: the lanes added."""
+        lanes = self.acc.numpy().reshape(-1, self.u.shape[0], 3)
+        total = lanes[0].copy()
+        for part in lanes[1:]:  # in the integrator's order, so the sum is the same to the last bit
+            total += part
+        return total
 
     def clone(self) -> "State":
         return State(**{f.name: (None if getattr(self, f.name) is None else wp.clone(getattr(self, f.name)))
@@ -61,7 +74,7 @@ def new_state(model: Model, history_rows: int) -> State:
     return State(
         u=wp.zeros(n, dtype=vec3, device=d),
         v=wp.zeros(n, dtype=vec3, device=d),
-        acc=wp.zeros(n, dtype=vec3, device=d),
+        acc=wp.zeros(n * model.bond_lanes, dtype=vec3, device=d),
         bond_alive=wp.ones(slots, dtype=wp.uint8, device=d) if model.damage else None,
         plastic_stretch=wp.zeros(slots, dtype=model.scalar, device=d) if model.plastic else None,
         broken_count=wp.zeros(n, dtype=wp.int32, device=d) if model.damage else None,
