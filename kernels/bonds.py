@@ -21,10 +21,18 @@ import warp as wp
 from .types import atomics_mode, vec3_of
 
 
+# Slots a thread loads before it evaluates any of them: independent gathers in flight hide
+# their latency (on an H100, 2 lifted a 1e7-point block from 106 to 147 G bond updates/s).
+UNROLL = 2
+
+
 @functools.cache
 def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, compressive_failure: bool,
-                      protected_points: bool, deterministic: bool = False):
+                      protected_points: bool, deterministic: bool = False, unroll: int = UNROLL):
     vec3 = vec3_of(scalar)
+    ints = wp.types.vector(unroll, wp.int32)
+    scalars = wp.types.vector(unroll, scalar)
+    vectors = wp.types.matrix((unroll, 3), scalar)
 
     @wp.kernel(module="unique", enable_backward=False, module_options=atomics_mode(deterministic))
     def bond_forces(
@@ -59,49 +67,74 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, comp
         base = i * point_stride
         xi_i = x0[i]
         u_i = u[i]
+        count = bond_count[i]
         f = vec3()
         newly = int(0)
-        for k in range(lane, bond_count[i], lanes):
-            b = k * slot_stride + base
-            if wp.static(damage):
-                if alive[b] == wp.uint8(0):
-                    continue
-            j = partner[b]
-            xi = x0[j] - xi_i
-            y = xi + (u[j] - u_i)
-            r0 = wp.length(xi)
-            r = wp.length(y)
-            s = (r - r0) / r0
-            if wp.static(damage):
-                broke = s >= s0
-                if wp.static(compressive_failure):
-                    broke = broke or s <= sc
-                if wp.static(protected_points):
-                    if unbreakable[i] != wp.uint8(0) or unbreakable[j] != wp.uint8(0):
-                        broke = False
-                if broke:
-                    alive[b] = wp.uint8(0)
-                    newly += 1
-                    continue
-            elastic = s
-            if wp.static(plastic):
-                sp = plastic_stretch[b]
-                # Ice yields only in compression: s_p follows s so that s - s_p = -s_Y.
-                if s - sp < -s_yield:
-                    sp = s + s_yield
-                    plastic_stretch[b] = sp
-                elastic = s - sp
-            c = c0
-            if wp.static(parabolic):
-                c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
-            if r > scalar(0.0):
-                f += (c * elastic * volume / r) * y
+        k = lane
+        while k < count:
+            # Load `unroll` slots (k, k + lanes, ...), then their partners, then evaluate.
+            slots = ints()
+            partners = ints()
+            live = ints()
+            sp_old = scalars()
+            for q in range(unroll):
+                kq = k + q * lanes
+                b = base + wp.min(kq, count - 1) * slot_stride  # past the end: a valid slot, ignored
+                slots[q] = b
+                partners[q] = partner[b]
+                if kq < count:
+                    live[q] = 1
+                if wp.static(damage):
+                    if alive[b] == wp.uint8(0):
+                        live[q] = 0
+                if wp.static(plastic):
+                    sp_old[q] = plastic_stretch[b]
+            x_j = vectors()
+            u_j = vectors()
+            for q in range(unroll):
+                x_j[q] = x0[partners[q]]
+                u_j[q] = u[partners[q]]
+            for q in range(unroll):
+                if live[q] != 0:
+                    j = partners[q]
+                    b = slots[q]
+                    xi = x_j[q] - xi_i
+                    y = xi + (u_j[q] - u_i)
+                    r0 = wp.length(xi)
+                    r = wp.length(y)
+                    s = (r - r0) / r0
+                    broke = False
+                    if wp.static(damage):
+                        broke = s >= s0
+                        if wp.static(compressive_failure):
+                            broke = broke or s <= sc
+                        if wp.static(protected_points):
+                            if unbreakable[i] != wp.uint8(0) or unbreakable[j] != wp.uint8(0):
+                                broke = False
+                        if broke:
+                            alive[b] = wp.uint8(0)
+                            newly += 1
+                    if not broke:
+                        elastic = s
+                        if wp.static(plastic):
+                            sp = sp_old[q]
+                            # Ice yields only in compression: s_p follows s so that s - s_p = -s_Y.
+                            if s - sp < -s_yield:
+                                sp = s + s_yield
+                                plastic_stretch[b] = sp
+                            elastic = s - sp
+                        c = c0
+                        if wp.static(parabolic):
+                            c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
+                        if r > scalar(0.0):
+                            f += (c * elastic * volume / r) * y
+            k += unroll * lanes
         acc[lane * (acc.shape[0] / lanes) + i] = f * inv_density
         if wp.static(damage):
             if newly > 0:
                 wp.atomic_add(broken, i, newly)  # lanes of one point may meet here
                 wp.atomic_add(broken_total, slot, newly)
-                wp.atomic_add(damage_sum, slot, wp.float64(newly) / wp.float64(bond_count[i]))
+                wp.atomic_add(damage_sum, slot, wp.float64(newly) / wp.float64(count))
 
     return bond_forces
 

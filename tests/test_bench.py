@@ -32,3 +32,15 @@ def test_bytes_moved_per_step_follow_the_layout(device):
     # per bond 4 + 1 + sizeof(s_p); per point (9 + 15) scalars + 4 B of count (no cylinders)
     assert bytes_per_step(m32) == m32.n_bonds * 9 + m32.n_points * (24 * 4 + 4)
     assert bytes_per_step(m64) == m64.n_bonds * 13 + m64.n_points * (24 * 8 + 4)
+
+
+def test_automatic_bond_lanes(device):
+    # One thread a point on the CPU; on CUDA enough lanes for 2^18 threads, at least 12 slots
+    # each: the H100 sweep's best counts for the 1e4 block, the ice case, 1e5 and 1e6 points.
+    from warp_pd.model import choose_bond_lanes
+
+    cases = {(10_648, 122): 8, (24_300, 78): 4, (97_336, 122): 4, (1_000_000, 122): 1}
+    for (n, max_bonds), lanes in cases.items():
+        expected = lanes if device.startswith("cuda") else 1
+        assert choose_bond_lanes(0, n, max_bonds, device) == expected
+        assert choose_bond_lanes(16, n, max_bonds, device) == 16  # an explicit request stands

@@ -219,20 +219,23 @@ def build_model(config: Scenario, device: str) -> Model:
     )
 
 
-# Threads a CUDA step should have in flight to hide the latency of the neighbour gathers.
-CUDA_THREADS_WANTED = 1 << 20
+# Threads a CUDA step should have in flight to hide the latency of the neighbour gathers, and
+# the fewest bond slots each should walk (H100 lane sweep, docs/performance.md: 1e4 points do
+# best with 8 lanes, the ice case and 1e5 points with 4, 1e6 points with 1 or 2).
+CUDA_THREADS_WANTED = 1 << 18
+MIN_SLOTS_PER_THREAD = 12
 
 
 def choose_bond_lanes(requested: int, n_points: int, max_bonds: int, device: str) -> int:
     """Threads per point for the bond forces: `requested` if given (on any device), else one on
     the CPU and on CUDA the smallest power of two that gives CUDA_THREADS_WANTED threads,
-    keeping at least 8 slots a thread."""
+    keeping MIN_SLOTS_PER_THREAD slots a thread."""
     if requested:
         return requested
     if not wp.get_device(device).is_cuda:
         return 1
     lanes = 1
-    while lanes < 32 and n_points * lanes < CUDA_THREADS_WANTED and max_bonds >= 8 * lanes:
+    while lanes < 32 and n_points * lanes < CUDA_THREADS_WANTED and max_bonds >= MIN_SLOTS_PER_THREAD * 2 * lanes:
         lanes *= 2
     return lanes
 
