@@ -6,7 +6,8 @@ k * slot_stride + i * point_stride: bond-major on CUDA, so consecutive threads r
 consecutive words, point-major on the CPU (kernels/neighbors.py). Both directions of a
 bond are stored; each is evaluated from the same positions with the same arithmetic, so they
 break and yield together and the sum over a point's own bonds obeys Newton's third law
-without atomics.
+without atomics. A broken bond is marked by a 1-byte flag, or, where the material also yields,
+by BROKEN_STRETCH in its plastic stretch (kernels/types.py).
 
 A small body has too few points to keep a GPU busy one thread a point, so `lanes` threads
 share each point's slots (lane l takes k = l, l + lanes, ...). Each lane writes its partial
@@ -18,7 +19,7 @@ import functools
 
 import warp as wp
 
-from .types import atomics_mode, vec3_of
+from .types import BROKEN_BELOW, BROKEN_STRETCH, atomics_mode, vec3_of
 
 
 # Slots a thread loads before it evaluates any of them: independent gathers in flight hide
@@ -30,6 +31,7 @@ UNROLL = 2
 def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, compressive_failure: bool,
                       protected_points: bool, deterministic: bool = False, unroll: int = UNROLL):
     vec3 = vec3_of(scalar)
+    in_stretch = plastic and damage  # broken bonds marked in the plastic stretch, no flag array
     ints = wp.types.vector(unroll, wp.int32)
     scalars = wp.types.vector(unroll, scalar)
     vectors = wp.types.matrix((unroll, 3), scalar)
@@ -84,11 +86,14 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, comp
                 partners[q] = partner[b]
                 if kq < count:
                     live[q] = 1
-                if wp.static(damage):
-                    if alive[b] == wp.uint8(0):
-                        live[q] = 0
                 if wp.static(plastic):
                     sp_old[q] = plastic_stretch[b]
+                if wp.static(in_stretch):
+                    if sp_old[q] >= scalar(BROKEN_BELOW):
+                        live[q] = 0
+                elif wp.static(damage):
+                    if alive[b] == wp.uint8(0):
+                        live[q] = 0
             x_j = vectors()
             u_j = vectors()
             for q in range(unroll):
@@ -112,7 +117,10 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, comp
                             if unbreakable[i] != wp.uint8(0) or unbreakable[j] != wp.uint8(0):
                                 broke = False
                         if broke:
-                            alive[b] = wp.uint8(0)
+                            if wp.static(in_stretch):
+                                plastic_stretch[b] = scalar(BROKEN_STRETCH)
+                            else:
+                                alive[b] = wp.uint8(0)
                             newly += 1
                     if not broke:
                         elastic = s

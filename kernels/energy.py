@@ -9,7 +9,7 @@ import functools
 
 import warp as wp
 
-from .types import vec3_of
+from .types import BROKEN_BELOW, vec3_of
 
 
 @functools.cache
@@ -35,7 +35,10 @@ def energy_kernel(scalar, parabolic: bool, plastic: bool, damage: bool):
         total = wp.float64(0.0)
         for k in range(bond_count[i]):
             b = k * slot_stride + i * point_stride
-            if wp.static(damage):
+            if wp.static(plastic and damage):
+                if plastic_stretch[b] >= scalar(BROKEN_BELOW):
+                    continue
+            elif wp.static(damage):
                 if alive[b] == wp.uint8(0):
                     continue
             j = partner[b]

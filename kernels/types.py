@@ -4,6 +4,12 @@ import warp as wp
 
 SCALARS = {"float32": wp.float32, "float64": wp.float64}
 
+# Where a material both yields and breaks, a broken bond is marked by this plastic stretch
+# (no bond lives with a stretch near it), so one word per bond slot carries both: a byte less
+# of traffic per bond than a separate flag.
+BROKEN_STRETCH = 1.0e30
+BROKEN_BELOW = 1.0e29  # a stored plastic stretch at or above this marks a broken bond
+
 
 def vec3_of(scalar):
     """The 3-vector type whose components are `scalar`."""

@@ -1,5 +1,7 @@
 """`warp-pd bench` records: what each number is computed from, and baselines on the same lattice."""
 
+import dataclasses
+
 import pytest
 
 from warp_pd.bench import block_scenario, bytes_per_step, run_bench
@@ -16,8 +18,9 @@ def test_bench_records_are_consistent(device):
         # bond updates per second = directed bonds x steps / wall time
         assert r["bond_updates_per_s"] == pytest.approx(r["bonds"] / r["step_s"], rel=1e-12)
         assert r["simulated_s_per_wall_s"] == pytest.approx(r["dt_s"] / r["step_s"], rel=1e-12)
-        # Bond arrays hold a 4 B partner, a 1 B flag and a plastic stretch per slot (padding only adds).
-        per_slot = 4 + 1 + (4 if r["precision"] == "float32" else 8)
+        # Bond arrays hold a 4 B partner and a plastic stretch, which also marks broken bonds, per
+        # slot (padding only adds).
+        per_slot = 4 + (4 if r["precision"] == "float32" else 8)
         assert r["bytes_per_bond_bond_arrays"] >= per_slot
         assert r["bytes_per_bond_bond_arrays"] <= per_slot * 1.6  # a 10^3 block pads short interior rows
         assert r["finite"] and r["warmup_s"] > 0 and r["neighbor_build_s"] > 0
@@ -29,9 +32,16 @@ def test_bench_records_are_consistent(device):
 def test_bytes_moved_per_step_follow_the_layout(device):
     m32 = build_model(block_scenario(1000, "float32"), device)
     m64 = build_model(block_scenario(1000, "float64"), device)
-    # per bond 4 + 1 + sizeof(s_p); per point (9 + 15) scalars + 4 B of count (no cylinders)
-    assert bytes_per_step(m32) == m32.n_bonds * 9 + m32.n_points * (24 * 4 + 4)
-    assert bytes_per_step(m64) == m64.n_bonds * 13 + m64.n_points * (24 * 8 + 4)
+    # per bond 4 (partner) + sizeof(s_p), which also marks broken bonds; per point
+    # (6 + 3 L) + (12 + 3 L) scalars for L lanes + 4 B of count (no cylinders)
+    for m, s in ((m32, 4), (m64, 8)):
+        lanes = m.bond_lanes
+        assert bytes_per_step(m) == m.n_bonds * (4 + s) + m.n_points * ((18 + 6 * lanes) * s + 4)
+    cfg = block_scenario(1000, "float32")
+    brittle = build_model(dataclasses.replace(cfg, material=dataclasses.replace(cfg.material, yield_strength_Pa=None)),
+                          device)
+    assert not brittle.plastic and bytes_per_step(brittle) == brittle.n_bonds * 5 + brittle.n_points * (
+        (18 + 6 * brittle.bond_lanes) * 4 + 4)  # a 1 B flag per bond, no stretch
 
 
 def test_automatic_bond_lanes(device):

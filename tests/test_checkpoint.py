@@ -165,3 +165,19 @@ def test_bond_slots_are_rearranged_between_layouts():
     assert np.array_equal(moved["plastic_stretch"], bond_major) and moved["u"].shape == (3,)
     back = rearrange_bond_slots({"bond_alive": bond_major}, (n, 1), cpu)
     assert np.array_equal(back["bond_alive"], point_major)
+
+
+def test_a_separate_broken_flag_is_adopted_into_the_stretch():
+    # A checkpoint with a flag array resumes into a model that marks broken bonds in the plastic
+    # stretch: every flagged slot gets the mark, every other keeps its stretch.
+    from types import SimpleNamespace
+
+    from warp_pd.kernels.types import BROKEN_STRETCH
+    from warp_pd.runner import adopt_broken_flags
+
+    stretch = np.array([0.0, -1e-4, 2e-5, 0.0])
+    alive = np.array([1, 0, 1, 0], dtype=np.uint8)
+    out = adopt_broken_flags({"bond_alive": alive, "plastic_stretch": stretch}, SimpleNamespace(broken_in_stretch=True))
+    assert "bond_alive" not in out
+    assert out["plastic_stretch"].tolist() == [0.0, BROKEN_STRETCH, 2e-5, BROKEN_STRETCH]
+    assert stretch.tolist() == [0.0, -1e-4, 2e-5, 0.0]  # the input is left alone

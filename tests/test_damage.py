@@ -70,7 +70,7 @@ def test_bond_lanes_give_the_same_forces(device):
         u += 2e-3 * np.sin(7.0 * x)  # beyond yield in compression in places
         state.u.assign(u)
         eval_bond_forces(model, state)
-        alive = state.bond_alive.numpy().copy()
+        alive = state.intact()
         results.append((state.acceleration(), state.broken_count.numpy().copy(), alive.sum(),
                         state.plastic_stretch.numpy().copy() if state.plastic_stretch is not None else None))
     ref = results[0]
@@ -80,3 +80,24 @@ def test_bond_lanes_give_the_same_forces(device):
         assert np.array_equal(broken, ref[1]) and alive == ref[2]
         if sp is not None:
             assert np.array_equal(sp, ref[3])
+
+
+def test_broken_marks_match_the_counts(device):
+    # A yielding, breaking material marks its broken bonds in the plastic stretch, an elastic
+    # brittle one in a flag array; either way the marked slots are the counted ones, bond by
+    # bond the same set (a slot's mark depends on its stretch only, not on the law's storage).
+    marks = []
+    for material in ({}, {"yield_strength_Pa": None}):
+        cfg = make_scenario(material=material, body={"points": [10, 8, 6]})
+        model = build_model(cfg, device)
+        state = new_state(model, 1)
+        assert (state.bond_alive is None) == model.broken_in_stretch == ("yield_strength_Pa" not in material)
+        x = model.x0_host
+        u = np.zeros_like(x)
+        u[x[:, 0] > x[:, 0].mean(), 0] = 0.05
+        state.u.assign(u)
+        eval_bond_forces(model, state)
+        intact = state.intact()
+        assert (~intact).sum() == state.broken_total.numpy().sum() == state.broken_count.numpy().sum() > 0
+        marks.append(intact)
+    assert np.array_equal(marks[0], marks[1])

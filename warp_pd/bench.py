@@ -48,14 +48,17 @@ def ice_scenario(precision: str, lanes: int = 0) -> Scenario:
 def bytes_per_step(model: Model) -> float:
     """DRAM traffic of one step from the layout, assuming neighbour gathers hit the caches.
 
-    Bond force kernel: per directed bond slot the partner index (4 B), the alive flag (1 B) and
-    the plastic stretch (read, sizeof scalar); per point x0 and u read, acc written, the count.
-    Integration: u, v, acc read, u, v written. Contact and the oscillator touch the points once
+    Bond force kernel: per directed bond slot the partner index (4 B), the plastic stretch (read,
+    sizeof scalar; it also marks broken bonds) or, without plasticity, a 1 B broken flag; per
+    point x0 and u read, acc written (one partial sum per lane), the count. Integration: u, v and
+    the partial sums read, u, v written. Contact and the oscillator touch the points once
     more (u read, written where relocated: counted as one read of u).
     """
     s = np.dtype(np.float32 if model.scalar is wp.float32 else np.float64).itemsize
-    bonds = model.n_bonds * (4 + (1 if model.damage else 0) + (s if model.plastic else 0))
-    points = model.n_points * (3 * 3 * s + 4 + 5 * 3 * s + (3 * s if model.bodies.count else 0))
+    flag = 1 if model.damage and not model.broken_in_stretch else 0
+    bonds = model.n_bonds * (4 + flag + (s if model.plastic else 0))
+    lanes_acc = 3 * s * model.bond_lanes  # one partial acceleration per lane, written then read
+    points = model.n_points * (6 * s + lanes_acc + 4 + 12 * s + lanes_acc + (3 * s if model.bodies.count else 0))
     return float(bonds + points)
 
 

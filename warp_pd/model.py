@@ -91,6 +91,12 @@ class Model:
     cpu_pool: ThreadPoolExecutor | None  # threads launching the CPU ranges; None on CUDA or one range
 
     @property
+    def broken_in_stretch(self) -> bool:
+        """Broken bonds are marked in the plastic stretch (kernels/types.BROKEN_STRETCH), with no
+        separate flag array."""
+        return self.plastic and self.damage
+
+    @property
     def partitions(self) -> int:
         return len(self.partition_bounds) - 1
 

@@ -19,6 +19,7 @@ from .config import LoadedScenario, Scenario, load_scenario_text
 from .errors import InstabilityDetected, Interrupted, WarpPdError
 from .io import vtk_writer
 from .kernels.energy import kinetic_energy
+from .kernels.types import BROKEN_STRETCH
 from .io.checkpoint import write_checkpoint
 from .io.hdf5_writer import SeriesWriter
 from .io.summary import format_table, load_statistics, write_json_atomic
@@ -145,6 +146,18 @@ def rearrange_bond_slots(arrays: dict, saved: tuple[int, int], model: Model) -> 
             bond_major = saved == (m.n_points, 1)
             grid = out[name].reshape(m.max_bonds, m.n_points) if bond_major else out[name].reshape(m.n_points, m.max_bonds).T
             out[name] = np.ascontiguousarray(grid if m.slot_stride == m.n_points else grid.T).ravel()
+    return out
+
+
+def adopt_broken_flags(arrays: dict, model: Model) -> dict:
+    """A checkpoint written with a separate broken flag per bond slot, for a model that marks
+    broken bonds in the plastic stretch instead."""
+    if not (model.broken_in_stretch and "bond_alive" in arrays and "plastic_stretch" in arrays):
+        return arrays
+    out = dict(arrays)
+    stretch = np.array(out.pop("plastic_stretch"), copy=True)
+    stretch[np.asarray(out.pop("bond_alive")) == 0] = BROKEN_STRETCH
+    out["plastic_stretch"] = stretch
     return out
 
 
@@ -294,7 +307,7 @@ class Run:
         """Go on with a run from a checkpoint's arrays, to its planned end."""
         saved = (int(attrs.get("slot_stride", self.model.slot_stride)),
                  int(attrs.get("point_stride", self.model.point_stride)))
-        arrays = rearrange_bond_slots(arrays, saved, self.model)
+        arrays = adopt_broken_flags(rearrange_bond_slots(arrays, saved, self.model), self.model)
         for name, arr in self.state.saved_arrays().items():
             if name not in arrays or arrays[name].shape != arr.numpy().shape:
                 raise WarpPdError(f"the checkpoint's {name} does not fit this model; was the scenario changed?")

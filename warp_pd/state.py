@@ -13,6 +13,7 @@ import numpy as np
 import warp as wp
 
 from .kernels.structure import HISTORY_FIXED_COLUMNS
+from .kernels.types import BROKEN_BELOW
 from .model import Model
 
 
@@ -21,8 +22,8 @@ class State:
     u: wp.array  # displacement at the current time level [m]
     v: wp.array  # velocity at the previous half step [m/s]
     acc: wp.array  # acceleration of the last force evaluation, in bond_lanes partial sums [m/s^2]
-    bond_alive: wp.array | None  # uint8 per bond slot, 1 while intact
-    plastic_stretch: wp.array | None  # s_p per bond slot [-]
+    bond_alive: wp.array | None  # uint8 per bond slot, 1 while intact (damage without plasticity)
+    plastic_stretch: wp.array | None  # s_p per bond slot [-]; BROKEN_STRETCH marks a broken bond
     broken_count: wp.array | None  # broken bonds per point [-]
     broken_total: wp.array  # int32 per bond-force partition, directed bonds broken so far
     damage_sum: wp.array  # float64 per partition, sum over points of the damage index (Eq 9)
@@ -50,6 +51,15 @@ class State:
             total += part
         return total
 
+    def intact(self) -> np.ndarray | None:
+        """Per bond slot, True while the bond holds (host copy); None for an elastic material
+        that cannot break."""
+        if self.bond_alive is not None:
+            return self.bond_alive.numpy() != 0
+        if self.plastic_stretch is not None:
+            return self.plastic_stretch.numpy() < BROKEN_BELOW
+        return None
+
     def clone(self) -> "State":
         return State(**{f.name: (None if getattr(self, f.name) is None else wp.clone(getattr(self, f.name)))
                         for f in fields(self)})
@@ -75,7 +85,7 @@ def new_state(model: Model, history_rows: int) -> State:
         u=wp.zeros(n, dtype=vec3, device=d),
         v=wp.zeros(n, dtype=vec3, device=d),
         acc=wp.zeros(n * model.bond_lanes, dtype=vec3, device=d),
-        bond_alive=wp.ones(slots, dtype=wp.uint8, device=d) if model.damage else None,
+        bond_alive=wp.ones(slots, dtype=wp.uint8, device=d) if model.damage and not model.broken_in_stretch else None,
         plastic_stretch=wp.zeros(slots, dtype=model.scalar, device=d) if model.plastic else None,
         broken_count=wp.zeros(n, dtype=wp.int32, device=d) if model.damage else None,
         broken_total=wp.zeros(model.partitions, dtype=wp.int32, device=d),
