@@ -8,13 +8,23 @@ from .config import Body, Boundary, Cylinder
 from .errors import ConfigError
 
 
+def lattice_axes_order(shape) -> tuple[int, ...]:
+    """Axes from fastest- to slowest-varying point index: the fewest points first (ties keep
+    x, y, z), so a bond's two ends are as close in index as the box allows (a 90 x 90 x 3
+    sheet: ~800 points, not ~16,000), which the CPU's bands of points rely on."""
+    return tuple(sorted(range(3), key=lambda a: (shape[a], a)))
+
+
 def lattice_points(body: Body) -> np.ndarray:
-    """Cell-centred simple cubic lattice filling the box: (N, 3) float64 [m], x fastest."""
-    nx, ny, nz = body.shape
-    dx = body.dx
-    ix, iy, iz = np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij")
-    idx = np.stack([ix.ravel(order="F"), iy.ravel(order="F"), iz.ravel(order="F")], axis=1)
-    return np.asarray(body.origin_m) + (idx + 0.5) * dx
+    """Cell-centred simple cubic lattice filling the box: (N, 3) float64 [m], ordered by
+    lattice_axes_order (x fastest for a cube)."""
+    shape = body.shape
+    order = lattice_axes_order(shape)
+    grids = np.meshgrid(*(np.arange(shape[a]) for a in order), indexing="ij")
+    idx = np.empty((grids[0].size, 3), dtype=np.int64)
+    for position, axis in enumerate(order):
+        idx[:, axis] = grids[position].ravel(order="F")
+    return np.asarray(body.origin_m) + (idx + 0.5) * body.dx
 
 
 def fixed_mask(points: np.ndarray, body: Body, boundary: Boundary) -> np.ndarray:
