@@ -19,6 +19,7 @@ import functools
 
 import warp as wp
 
+from .pairs import pair_force_kernel
 from .types import BROKEN_BELOW, BROKEN_STRETCH, atomics_mode, vec3_of
 
 
@@ -157,6 +158,9 @@ def eval_bond_forces(model, state):
     a fixed order, so results do not depend on the split's timing.
     """
     m = model
+    if m.pair_plan is not None:
+        eval_pair_forces(m, state)
+        return
     kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.compressive_failure,
                                m.unbreakable is not None, m.deterministic)
     inputs = [m.x0, state.u, m.bond_partner, *m.strides, m.bond_count, state.bond_alive, state.plastic_stretch,
@@ -173,3 +177,28 @@ def eval_bond_forces(model, state):
     else:
         for future in [m.cpu_pool.submit(launch, p) for p in range(len(m.partition_bounds) - 1)]:
             future.result()
+
+
+def eval_pair_forces(model, state):
+    """The same as the directed kernel, each bond evaluated once (kernels/pairs.py): the bands
+    of each phase run on the CPU threads at once, the phases one after the other."""
+    m, plan = model, model.pair_plan
+    kernel = pair_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.compressive_failure,
+                               m.unbreakable is not None)
+    state.acc.zero_()  # both ends of a bond add into it
+    inputs = [m.x0, state.u, m.bond_partner, m.point_stride, m.bond_count, plan.reverse, plan.first_upper, state.bond_alive,
+              state.plastic_stretch, m.unbreakable, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3,
+              m.s0, m.sc, m.s_yield]
+    outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]
+
+    def launch(order):
+        wp.launch(kernel, dim=order.shape[0], inputs=inputs + [order, plan.band_size], outputs=outputs,
+                  device=m.device)
+
+    for launches in plan.phases:
+        if m.cpu_pool is None or len(launches) == 1:
+            for order in launches:
+                launch(order)
+        else:
+            for future in [m.cpu_pool.submit(launch, order) for order in launches]:
+                future.result()

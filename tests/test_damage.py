@@ -32,13 +32,15 @@ def test_damage_index_is_eq9(device):
     assert phi.max() > 0.3 and phi.min() == 0.0
 
 
-def test_cpu_partitions_give_identical_results():
+@pytest.mark.parametrize("evaluation", ["pairs", "directed"])
+def test_cpu_partitions_give_identical_results(evaluation):
     # The bond forces split over CPU threads give the same bits as one launch.
     results = []
     for threads in (1, 3):
-        cfg = make_scenario(body={"points": [20, 12, 10]}, numerics={"cpu_threads": threads})
+        cfg = make_scenario(body={"points": [20, 12, 10]}, numerics={"cpu_threads": threads,
+                                                                      "bond_evaluation": evaluation})
         model = build_model(cfg, "cpu")
-        assert model.partitions == threads
+        assert model.cpu_threads == threads and (model.pair_plan is not None) == (evaluation == "pairs")
         state = new_state(model, 1)
         x = model.x0_host
         u = np.zeros_like(x)
@@ -101,3 +103,26 @@ def test_broken_marks_match_the_counts(device):
         assert (~intact).sum() == state.broken_total.numpy().sum() == state.broken_count.numpy().sum() > 0
         marks.append(intact)
     assert np.array_equal(marks[0], marks[1])
+
+
+def test_pairs_give_the_directed_forces():
+    # Evaluating each bond once for both ends changes only the order of each point's force sum
+    # (bound as in the lanes test, 1e-5 max|a|); the same bonds break and yield, slot by slot.
+    results = []
+    for evaluation in ("directed", "pairs"):
+        cfg = make_scenario(body={"points": [16, 12, 10]}, numerics={"bond_evaluation": evaluation, "cpu_threads": 2})
+        model = build_model(cfg, "cpu")
+        state = new_state(model, 1)
+        x = model.x0_host
+        u = np.zeros_like(x)
+        u[x[:, 0] > x[:, 0].mean(), 0] = 0.05
+        u += 2e-3 * np.sin(7.0 * x)
+        state.u.assign(u)
+        eval_bond_forces(model, state)
+        results.append((state.acceleration(), state.broken_count.numpy().copy(), state.plastic_stretch.numpy().copy(),
+                        state.broken_total.numpy().sum(), state.damage_sum.numpy().sum()))
+    (a, broken, sp, total, dsum), (a2, broken2, sp2, total2, dsum2) = results
+    assert broken.sum() > 0 and (sp[sp < 1e29] != 0).any()
+    assert np.abs(a2 - a).max() <= 1e-5 * np.abs(a).max()
+    assert np.array_equal(broken, broken2) and np.array_equal(sp, sp2) and total == total2
+    assert dsum2 == pytest.approx(dsum, rel=1e-12)

@@ -126,7 +126,8 @@ def bench_case(case: str, config: Scenario, device: str, min_time_s: float = 1.0
         "steps": steps, "step_s": step_s, "bond_updates_per_s": model.n_bonds / step_s,
         "simulated_s_per_wall_s": config.time.dt_s / step_s, "dt_s": config.time.dt_s,
         "bytes_per_bond_bond_arrays": bond_b, "bytes_per_bond_all_arrays": all_b,
-        "cpu_threads": model.partitions, "bond_lanes": model.bond_lanes,
+        "cpu_threads": model.cpu_threads,
+        "bond_evaluation": "pairs" if model.pair_plan is not None else "directed", "bond_lanes": model.bond_lanes,
         "peak_memory_bytes": (wp.get_mempool_used_mem_high(dev) if is_cuda
                               else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024),
         "broken_fraction": (float(state.broken_total.numpy().sum()) / model.n_bonds if model.damage else 0.0),

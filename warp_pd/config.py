@@ -252,6 +252,10 @@ class Numerics:
     deterministic: bool = spec(
         "CUDA: add the contact forces (and damage sums) in Warp's deterministic mode, so repeated runs are "
         "bit-identical; the CPU always is", False)
+    bond_evaluation: str = spec(
+        "'pairs': each bond evaluated once for both ends (CPU only, half the arithmetic); 'directed': "
+        "once from each end (any device); 'auto': pairs on the CPU, directed on CUDA", "auto",
+        choices=("auto", "pairs", "directed"))
     bond_lanes: int = spec(
         "threads sharing each point's bonds (1, 2, 4, ... 32); 0 picks: one on the CPU, on CUDA enough "
         "that small bodies still fill the card", 0, choices=(0, 1, 2, 4, 8, 16, 32))

@@ -14,7 +14,9 @@ import warp as wp
 
 from .config import Scenario
 from .geometry import boundary_sets, lattice_points, start_center, unit
+from .errors import ConfigError
 from .kernels.neighbors import build_bond_list
+from .kernels.pairs import PairPlan, plan_pairs
 from .kernels.types import SCALARS, vec3_of
 
 # Bonds join points with |xi| <= delta (1 + BOND_TOLERANCE): lattice distances that equal the
@@ -87,8 +89,10 @@ class Model:
     dt_s: float
     series_every_steps: int
     neighbor_build_s: float
-    partition_bounds: list[int]  # bond-force ranges of points: [0, ..., n_points]
+    partition_bounds: list[int]  # directed bond-force ranges of points: [0, ..., n_points]
     cpu_pool: ThreadPoolExecutor | None  # threads launching the CPU ranges; None on CUDA or one range
+    pair_plan: PairPlan | None  # CPU: bands for evaluating each bond once (kernels/pairs.py)
+    cpu_threads: int  # threads sharing the bond forces (1 on CUDA)
 
     @property
     def broken_in_stretch(self) -> bool:
@@ -98,7 +102,9 @@ class Model:
 
     @property
     def partitions(self) -> int:
-        return len(self.partition_bounds) - 1
+        """Slots of the broken-bond counters: one per band or range of points."""
+        return self.pair_plan.n_bands if self.pair_plan is not None else len(self.partition_bounds) - 1
+
 
     def bond_slot(self, i, k):
         """Index of slot k of point i in the bond arrays."""
@@ -221,7 +227,7 @@ def build_model(config: Scenario, device: str) -> Model:
         probe_index=wp.array(np.asarray(probe_idx, dtype=np.int32), dtype=wp.int32, device=device),
         probe_direction=wp.array(probe_dir, dtype=wp.vec3d, device=device), dt_s=config.time.dt_s,
         series_every_steps=config.output.series_every_steps, neighbor_build_s=neighbor_s,
-        **_partitions(config, n, device),
+        **_partitions(config, n, device, partner, count, max_bonds),
     )
 
 
@@ -246,10 +252,31 @@ def choose_bond_lanes(requested: int, n_points: int, max_bonds: int, device: str
     return lanes
 
 
-def _partitions(config: Scenario, n_points: int, device: str) -> dict:
-    """Split the bond-force launch over CPU threads (one range on CUDA)."""
+def evaluates_pairs(config: Scenario, lanes: int, device: str) -> bool:
+    """Whether each bond is evaluated once for both ends (numerics.bond_evaluation)."""
+    mode = config.numerics.bond_evaluation
+    if wp.get_device(device).is_cuda:
+        if mode == "pairs":
+            raise ConfigError("numerics.bond_evaluation", "'pairs' runs on the CPU only; use 'auto' or 'directed'")
+        return False
+    if mode == "pairs" and lanes > 1:
+        raise ConfigError("numerics.bond_evaluation", "'pairs' takes one thread a point: set numerics.bond_lanes to 0 or 1")
+    return mode == "pairs" or (mode == "auto" and lanes == 1)
+
+
+def _partitions(config: Scenario, n_points: int, device: str, partner, count, max_bonds: int) -> dict:
+    """How the CPU shares the bond forces between threads: bands of points for pair evaluation,
+    else contiguous ranges (one range on CUDA)."""
     threads = config.numerics.cpu_threads or (os.cpu_count() or 1)
+    lanes = choose_bond_lanes(config.numerics.bond_lanes, n_points, max_bonds, device)
+    if evaluates_pairs(config, lanes, device):
+        grid = partner.numpy().reshape(n_points, max(max_bonds, 1)) if max_bonds else np.zeros((n_points, 1), np.int32)
+        plan = plan_pairs(grid, count.numpy(), threads, device)
+        pool = ThreadPoolExecutor(max_workers=threads) if threads > 1 and plan.n_bands > 1 else None
+        return {"partition_bounds": [0, n_points], "cpu_pool": pool, "pair_plan": plan,
+                "cpu_threads": threads if pool is not None else 1}
     if wp.get_device(device).is_cuda or threads <= 1 or n_points < 2 * 1024:
-        return {"partition_bounds": [0, n_points], "cpu_pool": None}
+        return {"partition_bounds": [0, n_points], "cpu_pool": None, "pair_plan": None, "cpu_threads": 1}
     bounds = [round(k * n_points / threads) for k in range(threads + 1)]
-    return {"partition_bounds": bounds, "cpu_pool": ThreadPoolExecutor(max_workers=threads)}
+    return {"partition_bounds": bounds, "cpu_pool": ThreadPoolExecutor(max_workers=threads), "pair_plan": None,
+            "cpu_threads": threads}
