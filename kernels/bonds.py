@@ -152,10 +152,11 @@ def eval_bond_forces(model, state):
     """acc <- sum_j f(eta, xi) V_j / rho for every point, in `model.bond_lanes` partial sums;
     breaks and yields bonds in place.
 
-    On the CPU, Warp runs a launch on one thread but releases the GIL meanwhile, so the points
-    are split into `model.cpu_partitions` contiguous ranges launched from as many threads. Each
-    range counts its broken bonds in its own slot (CPU atomics are plain adds), summed later in
-    a fixed order, so results do not depend on the split's timing.
+    On the CPU, Warp runs a launch on one thread but releases the GIL meanwhile. By default
+    each bond is evaluated once, in bands of points shared by the threads (kernels/pairs.py);
+    the directed kernel there splits the points into `model.cpu_threads` contiguous ranges
+    launched from as many threads, each counting its broken bonds in its own slot (CPU atomics
+    are plain adds), summed later in a fixed order, so results do not depend on the timing.
     """
     m = model
     if m.pair_plan is not None:
