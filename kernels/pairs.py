@@ -6,6 +6,10 @@ lower-index end i of a bond (i, j) evaluates it, adds its force to i and subtrac
 and writes a break or a new plastic stretch into both directed slots (found through
 `reverse`), so the stored state is exactly that of the directed kernel.
 
+The bond law is written out here as in the directed kernel rather than shared through a
+Warp function: the shared function cost 5-10% of a CPU step (measured, even forced inline).
+`test_pairs_give_the_directed_forces` holds the two to the same breaks, yields and forces.
+
 Threads without races or timing-dependent sums: the points are cut into bands of at least
 reach/q points, reach = max(j - i), so a band writes only into itself and the q bands after
 it. The bands run in q + 1 phases, band b in phase b mod (q + 1): the bands of one phase, q + 1
