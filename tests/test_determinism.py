@@ -32,8 +32,9 @@ def test_deterministic_mode_repeats_bit_identically(device, tmp_path):
 def test_default_mode_agrees_with_deterministic_mode(device, tmp_path):
     """Without it, CUDA adds the contact forces in arrival order: the load differs in the last
     bits and the chaotic crushing can let that grow, so only the statistics are compared. On an
-    H100 the 10 s ice case gave the same F_max and F_mean to six digits in both modes; 5% is
-    the spread of F_max between dt and precision rungs (docs/accuracy.md), a bound on chaos."""
+    H100 the 10 s ice case gave F_max identical in both modes and F_mean 0.6% apart; round-off
+    alone spreads F_max by 2% and F_mean by 12% over 10 s (docs/accuracy.md), less over this
+    0.04 s run, so 5% bounds the chaos here."""
     a = series(device, tmp_path / "a", True)
     b = series(device, tmp_path / "b", False)
     assert b["structure/force"].max() == pytest.approx(a["structure/force"].max(), rel=0.05)
