@@ -3,7 +3,8 @@
 
     python benchmarks/unroll_cost.py --device cuda --sizes 0,100000,1000000,10000000 --unrolls 1,2,4
 
-Size 0 is the ice_column case; lanes are chosen automatically.
+Size 0 is the ice_column case; lanes are chosen automatically. This times the directed kernel
+(CUDA); the CPU evaluates pairs by default, which this switch does not touch.
 """
 import argparse
 import functools

@@ -211,13 +211,14 @@ def build_model(config: Scenario, device: str) -> Model:
     probe_dir = np.asarray([unit(p.direction) for p in config.probes.values()]).reshape(-1, 3)
     volume = dx**3
     x0_np = points.astype(np.float32 if scalar is wp.float32 else np.float64)
+    lanes = choose_bond_lanes(config.numerics.bond_lanes, n, max_bonds, device)
     return Model(
         config=config, device=str(wp.get_device(device)), scalar=scalar, n_points=n, dx_m=dx,
         horizon_m=delta, volume_m3=volume, density_kg_m3=mat.density_kg_m3,
         point_mass_kg=mat.density_kg_m3 * volume,
         x0=wp.array(x0_np, dtype=vec3_of(scalar), device=device), x0_host=points,
         deterministic=config.numerics.deterministic,
-        bond_lanes=choose_bond_lanes(config.numerics.bond_lanes, n, max_bonds, device), bond_partner=partner, slot_stride=slot_stride, point_stride=point_stride, bond_count=count, max_bonds=max_bonds, n_bonds=n_bonds,
+        bond_lanes=lanes, bond_partner=partner, slot_stride=slot_stride, point_stride=point_stride, bond_count=count, max_bonds=max_bonds, n_bonds=n_bonds,
         c0=micromodulus_scale(config), inv_delta2=1.0 / delta**2,
         parabolic=body.micromodulus == "parabolic", plastic=mat.plastic, damage=mat.damage,
         compressive_failure=mat.damage and math.isfinite(sc), s0=s0, sc=sc, s_yield=mat.yield_stretch,
@@ -227,7 +228,7 @@ def build_model(config: Scenario, device: str) -> Model:
         probe_index=wp.array(np.asarray(probe_idx, dtype=np.int32), dtype=wp.int32, device=device),
         probe_direction=wp.array(probe_dir, dtype=wp.vec3d, device=device), dt_s=config.time.dt_s,
         series_every_steps=config.output.series_every_steps, neighbor_build_s=neighbor_s,
-        **_partitions(config, n, device, partner, count, max_bonds),
+        **_partitions(config, n, device, partner, count, max_bonds, lanes),
     )
 
 
@@ -264,11 +265,10 @@ def evaluates_pairs(config: Scenario, lanes: int, device: str) -> bool:
     return mode == "pairs" or (mode == "auto" and lanes == 1)
 
 
-def _partitions(config: Scenario, n_points: int, device: str, partner, count, max_bonds: int) -> dict:
+def _partitions(config: Scenario, n_points: int, device: str, partner, count, max_bonds: int, lanes: int) -> dict:
     """How the CPU shares the bond forces between threads: bands of points for pair evaluation,
     else contiguous ranges (one range on CUDA)."""
     threads = config.numerics.cpu_threads or (os.cpu_count() or 1)
-    lanes = choose_bond_lanes(config.numerics.bond_lanes, n_points, max_bonds, device)
     if evaluates_pairs(config, lanes, device):
         grid = partner.numpy().reshape(n_points, max(max_bonds, 1)) if max_bonds else np.zeros((n_points, 1), np.int32)
         plan = plan_pairs(grid, count.numpy(), threads, device)
