@@ -38,8 +38,10 @@ BANDS_PER_PHASE_STEP = 4
 
 
 def choose_bands(n: int, reach: int) -> tuple[int, int]:
-    """(q, bands): the fewest phases q + 1 (q <= 3) that give BANDS_PER_PHASE_STEP bands per
-    phase, bands of at least reach / q points; where none does, as many bands as q = 3 allows."""
+    """(q, bands per phase): the fewest phases q + 1 (q <= 3) that give BANDS_PER_PHASE_STEP
+    bands per phase, bands of at least reach / q points; where none does, as many bands as
+    q = 3 allows, and for a body too small for that, two bands run one after the other (one
+    band a phase needs no spacing)."""
     per_phase = 1
     for q in (1, 2, 3):
         per_phase = min(n // max(-(-reach // q), 1) // (q + 1), MAX_BANDS // (q + 1))
@@ -67,7 +69,8 @@ def reverse_slots(partner: np.ndarray, counts: np.ndarray) -> np.ndarray:
 
 @dataclass
 class PairPlan:
-    """Bands of points and, per phase (even bands, odd bands), the point order of each launch."""
+    """Bands of points and, per phase (band b in phase b mod (q + 1)), the point order of each
+    launch."""
 
     reverse: wp.array  # int32 per slot: the slot of the same bond seen from its other end
     first_upper: wp.array  # int32 per point: its first slot whose partner has a higher index

@@ -27,13 +27,16 @@ def test_reverse_slots_point_back():
     assert (rev[(np.arange(partner.size) % width) >= np.repeat(counts, width)] == -1).all()
 
 
-@pytest.mark.parametrize("n,reach", [(10_648, 1_521), (97_336, 6_500), (24_300, 820), (9_300, 300), (120, 60), (5, 0)])
+@pytest.mark.parametrize("n,reach", [(10_648, 1_521), (97_336, 6_500), (24_300, 820), (9_300, 300), (120, 60), (5, 0),
+                                     (100, 90)])
 def test_bands_are_wide_enough_for_their_phases(n, reach):
     # With q + 1 phases a band may write into the q bands after it; bands of one phase are
-    # q + 1 apart, so no two of them write one entry if every band holds >= reach / q points.
+    # q + 1 apart, so no two of them write one entry if every band holds >= reach / q points
+    # (or if a phase holds a single band).
     q, per_phase = choose_bands(n, reach)
     band_size = -(-n // (per_phase * (q + 1)))
-    assert 1 <= q <= 3 and per_phase >= 1 and q * band_size >= reach
+    assert 1 <= q <= 3 and per_phase >= 1 and (q * band_size >= reach or per_phase == 1)
+    assert per_phase * (q + 1) <= 64
 
 
 def test_phases_cover_every_point_once_in_order():
