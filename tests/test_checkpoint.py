@@ -181,3 +181,19 @@ def test_a_separate_broken_flag_is_adopted_into_the_stretch():
     assert "bond_alive" not in out
     assert out["plastic_stretch"].tolist() == [0.0, BROKEN_STRETCH, 2e-5, BROKEN_STRETCH]
     assert stretch.tolist() == [0.0, -1e-4, 2e-5, 0.0]  # the input is left alone
+
+
+def test_counters_fold_into_this_devices_slots():
+    # The CPU counts broken bonds and damage per band, CUDA in one slot: a checkpoint moved
+    # between them keeps the totals.
+    from types import SimpleNamespace
+
+    from warp_pd.runner import fold_counters
+
+    cpu = {"broken_total": np.array([4, 0, 6], dtype=np.int32), "damage_sum": np.array([0.5, 0.25, 0.0])}
+    out = fold_counters(cpu, SimpleNamespace(partitions=1))
+    assert out["broken_total"].tolist() == [10] and out["damage_sum"].tolist() == [0.75]
+    back = fold_counters(out, SimpleNamespace(partitions=3))
+    assert back["broken_total"].tolist() == [10, 0, 0] and back["damage_sum"].tolist() == [0.75, 0.0, 0.0]
+    same = fold_counters(cpu, SimpleNamespace(partitions=3))
+    assert same["broken_total"] is cpu["broken_total"]  # a matching layout is left alone

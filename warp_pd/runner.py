@@ -161,6 +161,18 @@ def adopt_broken_flags(arrays: dict, model: Model) -> dict:
     return out
 
 
+def fold_counters(arrays: dict, model: Model) -> dict:
+    """The broken-bond and damage counters of a checkpoint, one per band or range of the device
+    that wrote it, as this model's slots: the totals in the first."""
+    out = dict(arrays)
+    for name, dtype in (("broken_total", np.int32), ("damage_sum", np.float64)):
+        if name in out and np.asarray(out[name]).shape != (model.partitions,):
+            folded = np.zeros(model.partitions, dtype=dtype)
+            folded[0] = np.asarray(out[name]).sum()
+            out[name] = folded
+    return out
+
+
 class Run:
     """One run of a scenario, from a validated config to its output directory."""
 
@@ -307,7 +319,8 @@ class Run:
         """Go on with a run from a checkpoint's arrays, to its planned end."""
         saved = (int(attrs.get("slot_stride", self.model.slot_stride)),
                  int(attrs.get("point_stride", self.model.point_stride)))
-        arrays = adopt_broken_flags(rearrange_bond_slots(arrays, saved, self.model), self.model)
+        arrays = fold_counters(adopt_broken_flags(rearrange_bond_slots(arrays, saved, self.model), self.model),
+                               self.model)
         for name, arr in self.state.saved_arrays().items():
             if name not in arrays or arrays[name].shape != arr.numpy().shape:
                 raise WarpPdError(f"the checkpoint's {name} does not fit this model; was the scenario changed?")
