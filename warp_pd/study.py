@@ -8,12 +8,11 @@ values coarse to fine (for fp32 vs fp64, give float64 last).
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 from .accuracy import case_metrics
 from .errors import WarpPdError
-from .sweep import Sweep, parse_grid
+from .sweep import Sweep, columns_of, parse_grid, write_csv
 
 
 def study_rows(records: list[dict], out: Path) -> list[dict]:
@@ -50,14 +49,8 @@ def _fmt(v) -> str:
 
 
 def write_study(out: Path, rows: list[dict]) -> list[Path]:
-    cols: list[str] = []
-    for r in rows:
-        cols += [k for k in r if k not in cols]
-    with open(out / "study.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=cols)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: "" if r.get(k) is None else r.get(k) for k in cols})
+    cols = columns_of(rows)
+    write_csv(out / "study.csv", rows, cols)
     shown = [c for c in cols if not c.endswith("_reference_is") and c != "error_message"]
     lines = ["| " + " | ".join(shown) + " |", "|" + "---|" * len(shown)]
     lines += ["| " + " | ".join(_fmt(r.get(c)) for c in shown) + " |" for r in rows]

@@ -333,17 +333,23 @@ def columns_of(records: list[dict]) -> list[str]:
     return cols
 
 
-def write_tables(out: Path, records: list[dict]) -> None:
-    """sweep.csv and sweep.h5 (one dataset per column), each written to a temporary file and
-    renamed, so a kill mid-sweep leaves the last complete table."""
-    cols = columns_of(records)
-    tmp = out / "sweep.csv.tmp"
+def write_csv(path: Path, records: list[dict], cols: list[str]) -> None:
+    """records as a CSV table with columns `cols` (None as an empty cell), written to a
+    temporary file and renamed, so a kill leaves the last complete table."""
+    tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=cols)
         w.writeheader()
         for rec in records:
             w.writerow({k: ("" if rec.get(k) is None else rec.get(k)) for k in cols})
-    os.replace(tmp, out / "sweep.csv")
+    os.replace(tmp, path)
+
+
+def write_tables(out: Path, records: list[dict]) -> None:
+    """sweep.csv and sweep.h5 (one dataset per column), each written to a temporary file and
+    renamed, so a kill mid-sweep leaves the last complete table."""
+    cols = columns_of(records)
+    write_csv(out / "sweep.csv", records, cols)
     import h5py
 
     tmp = out / "sweep.h5.tmp"
