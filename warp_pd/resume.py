@@ -25,7 +25,6 @@ def resume_run(run_dir: Path, options: RunOptions, force: bool = False) -> dict:
     if (run_dir / "summary.json").exists():
         raise WarpPdError(f"{run_dir} has finished (summary.json exists); nothing to resume")
     arrays, series, attrs, path, warnings = read_checkpoint(run_dir)
-    attrs["_series"] = series
     for w in warnings:
         warn(w)
     text = str(attrs["scenario_toml"])
@@ -45,4 +44,4 @@ def resume_run(run_dir: Path, options: RunOptions, force: bool = False) -> dict:
     loaded = load_scenario_text(text, str(current if current.is_file() else path))
     run = Run(loaded, RunOptions(device=options.device, out_dir=run_dir, quiet=options.quiet,
                                  checkpoint_every_s=options.checkpoint_every_s))
-    return run.continue_from(run_dir, arrays, attrs)
+    return run.continue_from(run_dir, arrays, series, attrs)

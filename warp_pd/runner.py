@@ -173,6 +173,14 @@ def fold_counters(arrays: dict, model: Model) -> dict:
     return out
 
 
+def fit_checkpoint(arrays: dict, attrs: dict, model: Model) -> dict:
+    """A checkpoint's state arrays as `model` stores them, whichever device and version wrote
+    them: bond slots in this device's layout, broken flags where this model keeps them, the
+    counters in this device's slots."""
+    saved = (int(attrs.get("slot_stride", model.slot_stride)), int(attrs.get("point_stride", model.point_stride)))
+    return fold_counters(adopt_broken_flags(rearrange_bond_slots(arrays, saved, model), model), model)
+
+
 class Run:
     """One run of a scenario, from a validated config to its output directory."""
 
@@ -315,18 +323,16 @@ class Run:
         self._snapshot(snaps, 0)
         return self._loop(out, writer, snaps, 0, 0.0)
 
-    def continue_from(self, out: Path, arrays: dict[str, np.ndarray], attrs: dict) -> dict:
-        """Go on with a run from a checkpoint's arrays, to its planned end."""
-        saved = (int(attrs.get("slot_stride", self.model.slot_stride)),
-                 int(attrs.get("point_stride", self.model.point_stride)))
-        arrays = fold_counters(adopt_broken_flags(rearrange_bond_slots(arrays, saved, self.model), self.model),
-                               self.model)
+    def continue_from(self, out: Path, arrays: dict[str, np.ndarray], series: dict[str, np.ndarray],
+                      attrs: dict) -> dict:
+        """Go on with a run from a checkpoint (its state arrays, time series and attributes) to
+        its planned end."""
+        arrays = fit_checkpoint(arrays, attrs, self.model)
         for name, arr in self.state.saved_arrays().items():
             if name not in arrays or arrays[name].shape != arr.numpy().shape:
                 raise WarpPdError(f"the checkpoint's {name} does not fit this model; was the scenario changed?")
             arr.assign(arrays[name])
         start = int(attrs["step"])
-        series = attrs.pop("_series")
         if sorted(series) != sorted(self.layout.units()):
             raise WarpPdError("the checkpoint's time series do not fit this scenario; was it changed?")
         writer = SeriesWriter(out / "results.h5", self.layout.units(),
@@ -340,7 +346,8 @@ class Run:
         return self._loop(out, writer, snaps, start, float(attrs["wall_s"]))
 
     def _checkpoint(self, out: Path, step: int, snaps, wall_s: float) -> None:
-        attrs = {"step": step, "slot_stride": self.model.slot_stride, "point_stride": self.model.point_stride, "snapshot_index": snaps.index if snaps is not None else 0, "wall_s": wall_s,
+        attrs = {"step": step, "slot_stride": self.model.slot_stride, "point_stride": self.model.point_stride,
+                 "snapshot_index": snaps.index if snaps is not None else 0, "wall_s": wall_s,
                  "scenario_toml": self.loaded.text, "scenario_source": self.loaded.source,
                  "device": self.model.device, "particles": self.model.n_points,
                  "written_at": _dt.datetime.now().isoformat(timespec="seconds"), **_versions()}
