@@ -173,11 +173,19 @@ def eval_bond_forces(model, state):
         wp.launch(kernel, dim=(hi - lo) * m.bond_lanes, inputs=inputs + [lo, hi - lo, m.bond_lanes, part],
                   outputs=outputs, device=m.device)
 
-    if m.cpu_pool is None:
-        launch(0)
-    else:
-        for future in [m.cpu_pool.submit(launch, p) for p in range(len(m.partition_bounds) - 1)]:
-            future.result()
+    launch_together(m.cpu_pool, launch, range(len(m.partition_bounds) - 1))
+
+
+def launch_together(pool, launch, items) -> None:
+    """launch(item) for every item, from the pool's threads at once (Warp releases the GIL
+    while a CPU launch runs), or one after another without a pool; returns when all are done."""
+    items = list(items)
+    if pool is None or len(items) == 1:
+        for item in items:
+            launch(item)
+        return
+    for future in [pool.submit(launch, item) for item in items]:
+        future.result()
 
 
 def eval_pair_forces(model, state):
@@ -187,8 +195,8 @@ def eval_pair_forces(model, state):
     kernel = pair_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.compressive_failure,
                                m.unbreakable is not None)
     state.acc.zero_()  # both ends of a bond add into it
-    inputs = [m.x0, state.u, m.bond_partner, m.point_stride, m.bond_count, plan.reverse, plan.first_upper, state.bond_alive,
-              state.plastic_stretch, m.unbreakable, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3,
+    inputs = [m.x0, state.u, m.bond_partner, m.point_stride, m.bond_count, plan.reverse, plan.first_upper,
+              state.bond_alive, state.plastic_stretch, m.unbreakable, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3,
               m.s0, m.sc, m.s_yield]
     outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]
 
@@ -197,9 +205,4 @@ def eval_pair_forces(model, state):
                   device=m.device)
 
     for launches in plan.phases:
-        if m.cpu_pool is None or len(launches) == 1:
-            for order in launches:
-                launch(order)
-        else:
-            for future in [m.cpu_pool.submit(launch, order) for order in launches]:
-                future.result()
+        launch_together(m.cpu_pool, launch, launches)

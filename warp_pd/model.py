@@ -105,7 +105,6 @@ class Model:
         """Slots of the broken-bond counters: one per band or range of points."""
         return self.pair_plan.n_bands if self.pair_plan is not None else len(self.partition_bounds) - 1
 
-
     def bond_slot(self, i, k):
         """Index of slot k of point i in the bond arrays."""
         return k * self.slot_stride + i * self.point_stride
@@ -188,7 +187,8 @@ def build_model(config: Scenario, device: str) -> Model:
     delta = body.horizon_ratio * dx
 
     t0 = time.perf_counter()
-    partner, count, max_bonds, (slot_stride, point_stride) = build_bond_list(points, delta * (1.0 + BOND_TOLERANCE), device)
+    partner, count, max_bonds, (slot_stride, point_stride) = build_bond_list(points, delta * (1.0 + BOND_TOLERANCE),
+                                                                             device)
     n_bonds = int(count.numpy().sum())
     neighbor_s = time.perf_counter() - t0
 
@@ -218,7 +218,8 @@ def build_model(config: Scenario, device: str) -> Model:
         point_mass_kg=mat.density_kg_m3 * volume,
         x0=wp.array(x0_np, dtype=vec3_of(scalar), device=device), x0_host=points,
         deterministic=config.numerics.deterministic,
-        bond_lanes=lanes, bond_partner=partner, slot_stride=slot_stride, point_stride=point_stride, bond_count=count, max_bonds=max_bonds, n_bonds=n_bonds,
+        bond_lanes=lanes, bond_partner=partner, slot_stride=slot_stride, point_stride=point_stride,
+        bond_count=count, max_bonds=max_bonds, n_bonds=n_bonds,
         c0=micromodulus_scale(config), inv_delta2=1.0 / delta**2,
         parabolic=body.micromodulus == "parabolic", plastic=mat.plastic, damage=mat.damage,
         compressive_failure=mat.damage and math.isfinite(sc), s0=s0, sc=sc, s_yield=mat.yield_stretch,
