@@ -23,7 +23,7 @@ from warp_pd.io.checkpoint import write_checkpoint
 from warp_pd.model import build_model
 from warp_pd.runner import resolve_device
 from warp_pd.series import SeriesLayout
-from warp_pd.state import new_state
+from warp_pd.solver import Solver
 
 
 def main():
@@ -34,8 +34,9 @@ def main():
     args = ap.parse_args()
     config = block_scenario(args.points, "float32") if args.points else load_scenario("ice_column").config
     model = build_model(config, resolve_device(args.device))
-    state = new_state(model, 1000)
-    units = SeriesLayout(model).units()
+    with Solver(model, config.numerics) as solver:
+        state = solver.new_state(1000)
+        units = SeriesLayout(model, solver.rows).units()
     out = Path(tempfile.mkdtemp())
     for label, rows in (("state only", 0), ("state + 10 s of series", 100_000)):
         series = {name: np.random.default_rng(0).random(rows) for name in units}

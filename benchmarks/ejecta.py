@@ -11,8 +11,7 @@ import numpy as np
 from warp_pd.config import load_scenario
 from warp_pd.model import build_model
 from warp_pd.runner import quiet_warp
-from warp_pd.solver import Stepper
-from warp_pd.state import new_state
+from warp_pd.solver import Solver, Stepper
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--device", default="cpu")
@@ -23,9 +22,11 @@ args = ap.parse_args()
 quiet_warp()
 config = load_scenario("ice_column", args.sets).config
 model = build_model(config, args.device)
-state = new_state(model, 1000)
+solver = Solver(model, config.numerics)
+state = solver.new_state(1000)
 steps = int(round(args.duration / config.time.dt_s))
-Stepper(model, state, 100).run(steps)
+Stepper(solver, state, config.time.dt_s, 100).run(steps)
+solver.close()
 v, u = state.v.numpy().astype(float), state.u.numpy().astype(float)
 ke = 0.5 * model.point_mass_kg * (v**2).sum(axis=1)
 fastest = np.argsort(ke)[::-1][:args.top]

@@ -72,7 +72,7 @@ def sensitivity(base_rule: str, friction: float) -> list[tuple[str, list[str]]]:
 
 def stable_dt_sets(text: str, sets: list[str], device: str, paper_dt: float = 1e-4) -> tuple[list[str], float]:
     loaded = load_scenario_text(text, "readings", sets)
-    sharp = stable_steps(build_model(loaded.config, device)).sharp_s
+    sharp = stable_steps(build_model(loaded.config, device), loaded.config.numerics.stiffness_iterations).sharp_s
     if paper_dt <= sharp:
         return sets, paper_dt
     dt = float(f"{0.9 * sharp:.3g}")

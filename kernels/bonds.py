@@ -22,8 +22,9 @@ import functools
 
 import warp as wp
 
+from .launch import LaunchPlan, launch_together
 from .pairs import pair_force_kernel
-from .types import BROKEN_BELOW, BROKEN_STRETCH, atomics_mode, vec3_of
+from .types import BROKEN_BELOW, BROKEN_STRETCH, ModelArrays, StateArrays, atomics_mode, vec3_of
 
 
 # Slots a thread loads before it evaluates any of them: independent gathers in flight hide
@@ -32,7 +33,7 @@ UNROLL = 2
 
 
 @functools.cache
-def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, compressive_failure: bool,
+def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, breaks_in_compression: bool,
                       protected_points: bool, deterministic: bool = False, unroll: int = UNROLL,
                       capped: bool = False):
     vec3 = vec3_of(scalar)
@@ -128,7 +129,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, comp
                     else:
                         if wp.static(damage):
                             broke = s >= s0
-                            if wp.static(compressive_failure):
+                            if wp.static(breaks_in_compression):
                                 broke = broke or s <= sc
                             if wp.static(protected_points):
                                 if unbreakable[i] != wp.uint8(0) or unbreakable[j] != wp.uint8(0):
@@ -164,62 +165,51 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, comp
     return bond_forces
 
 
-def eval_bond_forces(model, state):
-    """acc <- sum_j f(eta, xi) V_j / rho for every point, in `model.bond_lanes` partial sums;
+def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -> None:
+    """acc <- sum_j f(eta, xi) V_j / rho for every point, in `plan.lanes` partial sums;
     breaks and yields bonds in place.
 
     On the CPU, Warp runs a launch on one thread but releases the GIL meanwhile. By default
     each bond is evaluated once, in bands of points shared by the threads (kernels/pairs.py);
-    the directed kernel there splits the points into `model.cpu_threads` contiguous ranges
+    the directed kernel there splits the points into `plan.cpu_threads` contiguous ranges
     launched from as many threads, each counting its broken bonds in its own slot (CPU atomics
     are plain adds), summed later in a fixed order, so results do not depend on the timing.
     """
     m = model
-    if m.pair_plan is not None:
-        eval_pair_forces(m, state)
+    if plan.pair_plan is not None:
+        eval_pair_forces(m, state, plan)
         return
-    kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.compressive_failure,
-                               m.unbreakable is not None, m.deterministic, capped=m.broken_bonds_push)
+    kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
+                               m.unbreakable is not None, plan.deterministic, capped=m.broken_bonds_push)
     inputs = [m.x0, state.u, m.bond_partner, *m.strides, m.bond_count, state.bond_alive, state.plastic_stretch,
               m.unbreakable, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield,
               m.s_cap]
     outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]
+    bounds = plan.partition_bounds
 
     def launch(part):
-        lo, hi = m.partition_bounds[part], m.partition_bounds[part + 1]
-        wp.launch(kernel, dim=(hi - lo) * m.bond_lanes, inputs=inputs + [lo, hi - lo, m.bond_lanes, part],
+        lo, hi = bounds[part], bounds[part + 1]
+        wp.launch(kernel, dim=(hi - lo) * plan.lanes, inputs=inputs + [lo, hi - lo, plan.lanes, part],
                   outputs=outputs, device=m.device)
 
-    launch_together(m.cpu_pool, launch, range(len(m.partition_bounds) - 1))
+    launch_together(plan.pool, launch, range(len(bounds) - 1))
 
 
-def launch_together(pool, launch, items) -> None:
-    """launch(item) for every item, from the pool's threads at once (Warp releases the GIL
-    while a CPU launch runs), or one after another without a pool; returns when all are done."""
-    items = list(items)
-    if pool is None or len(items) == 1:
-        for item in items:
-            launch(item)
-        return
-    for future in [pool.submit(launch, item) for item in items]:
-        future.result()
-
-
-def eval_pair_forces(model, state):
+def eval_pair_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -> None:
     """The same as the directed kernel, each bond evaluated once (kernels/pairs.py): the bands
     of each phase run on the CPU threads at once, the phases one after the other."""
-    m, plan = model, model.pair_plan
-    kernel = pair_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.compressive_failure,
+    m, pairs = model, plan.pair_plan
+    kernel = pair_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
                                m.unbreakable is not None, m.broken_bonds_push)
     state.acc.zero_()  # both ends of a bond add into it
-    inputs = [m.x0, state.u, m.bond_partner, m.point_stride, m.bond_count, plan.reverse, plan.first_upper,
+    inputs = [m.x0, state.u, m.bond_partner, m.strides[1], m.bond_count, pairs.reverse, pairs.first_upper,
               state.bond_alive, state.plastic_stretch, m.unbreakable, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3,
               m.s0, m.sc, m.s_yield, m.s_cap]
     outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]
 
     def launch(order):
-        wp.launch(kernel, dim=order.shape[0], inputs=inputs + [order, plan.band_size], outputs=outputs,
+        wp.launch(kernel, dim=order.shape[0], inputs=inputs + [order, pairs.band_size], outputs=outputs,
                   device=m.device)
 
-    for launches in plan.phases:
-        launch_together(m.cpu_pool, launch, launches)
+    for launches in pairs.phases:
+        launch_together(plan.pool, launch, launches)

@@ -12,7 +12,7 @@ import functools
 
 import warp as wp
 
-from .types import atomics_mode, vec3_of
+from .types import ModelArrays, StateArrays, atomics_mode, vec3_of
 
 
 @functools.cache
@@ -70,16 +70,16 @@ def relocation_kernel(scalar, has_bc: bool, deterministic: bool = False):
     return relocate
 
 
-def relocate_into_cylinders(model, state):
+def relocate_into_cylinders(model: ModelArrays, state: StateArrays, dt_s: float, deterministic: bool) -> None:
     """Move points out of every cylinder at its position for the new time level."""
-    bodies = model.bodies
-    if bodies.count == 0:
+    cylinders = model.cylinders
+    if cylinders.count == 0:
         return
     wp.launch(
-        relocation_kernel(model.scalar, model.bc_index is not None, model.deterministic),
+        relocation_kernel(model.scalar, model.bc_index is not None, deterministic),
         dim=model.n_points,
-        inputs=[model.x0, state.u, state.v, model.bc_index, model.bc_mask, state.body_center, bodies.axis,
-                bodies.radius, model.point_mass_kg, float(model.dt_s)],
-        outputs=[state.body_force, state.contacts],
+        inputs=[model.x0, state.u, state.v, model.bc_index, model.bc_mask, state.cylinder_center, cylinders.axis,
+                cylinders.radius, model.point_mass_kg, float(dt_s)],
+        outputs=[state.cylinder_force, state.contacts],
         device=model.device,
     )

@@ -9,7 +9,7 @@ import functools
 
 import warp as wp
 
-from .types import BROKEN_BELOW, vec3_of
+from .types import BROKEN_BELOW, ModelArrays, StateArrays, vec3_of
 
 
 @functools.cache
@@ -57,7 +57,7 @@ def energy_kernel(scalar, parabolic: bool, plastic: bool, damage: bool):
     return point_energy
 
 
-def strain_energy_density(model, state, out):
+def strain_energy_density(model: ModelArrays, state: StateArrays, out: wp.array) -> None:
     """out[i] <- W_i [J/m^3]."""
     m = model
     wp.launch(energy_kernel(m.scalar, m.parabolic, m.plastic, m.damage), dim=m.n_points,
@@ -79,7 +79,7 @@ def kinetic_energy_kernel(scalar):
     return kinetic
 
 
-def kinetic_energy(model, state) -> float:
+def kinetic_energy(model: ModelArrays, state: StateArrays) -> float:
     """sum_i 1/2 rho V |v_i|^2 [J] (velocities at the last half step)."""
     out = wp.zeros(1, dtype=wp.float64, device=model.device)
     wp.launch(kinetic_energy_kernel(model.scalar), dim=model.n_points,

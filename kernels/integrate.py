@@ -9,7 +9,7 @@ import functools
 
 import warp as wp
 
-from .types import vec3_of
+from .types import ModelArrays, StateArrays, vec3_of
 
 
 @functools.cache
@@ -49,12 +49,13 @@ def integrate_kernel(scalar, has_bc: bool):
     return integrate
 
 
-def integrate(model, state):
+def integrate(model: ModelArrays, state: StateArrays, lanes: int, dt_s: float) -> None:
+    """v(n+1/2), u(n+1) from a(n), held in `lanes` partial sums per point."""
     wp.launch(
         integrate_kernel(model.scalar, model.bc_index is not None),
         dim=model.n_points,
-        inputs=[state.u, state.v, state.acc, model.bc_index, model.bc_velocity, model.bc_mask, model.bond_lanes,
-                model.dt_s],
+        inputs=[state.u, state.v, state.acc, model.bc_index, model.bc_velocity, model.bc_mask, int(lanes),
+                float(dt_s)],
         outputs=[state.nonfinite],
         device=model.device,
     )

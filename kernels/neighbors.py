@@ -7,8 +7,6 @@ the same on every device and run.
 
 import warp as wp
 
-from ..errors import WarpPdError
-
 # Bond slots are addressed as k * slot_stride + i * point_stride in 32-bit integers.
 MAX_BOND_SLOTS = 2**31 - 1
 
@@ -86,7 +84,7 @@ def build_bond_list(points64, delta, device):
     max_bonds = int(counts.numpy().max()) if n else 0
     slots = max_bonds * n
     if slots > MAX_BOND_SLOTS:
-        raise WarpPdError(
+        raise OverflowError(
             f"the model needs {slots:,} bond slots ({n:,} points x {max_bonds} bonds), above the "
             "2^31-1 that 32-bit bond indexing addresses; coarsen the lattice or reduce the horizon")
     strides = slot_strides(n, max_bonds, device)

@@ -16,7 +16,7 @@ it. The bands run in q + 1 phases, band b in phase b mod (q + 1): the bands of o
 apart, never write the same entry and run at once; within a band the points go in order.
 Every array entry is then written by one band per phase in a fixed order, whatever the number
 of threads, so results are the same bits on 1 or 16 threads. Broken-bond counts go to one
-slot per band.
+slot per band. The bands are planned on the host (warp_pd/launch_plan.py).
 """
 
 from __future__ import annotations
@@ -24,47 +24,9 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 
-import numpy as np
 import warp as wp
 
 from .types import BROKEN_BELOW, BROKEN_STRETCH, vec3_of
-
-# Bands of points at most: enough for the cores of one machine, few enough that each band
-# keeps its launch's overhead small against its work.
-MAX_BANDS = 64
-# Bands per phase come in multiples of this where the body allows, so that 2 or 4 threads
-# share every phase evenly (the band layout itself may not depend on the thread count).
-BANDS_PER_PHASE_STEP = 4
-
-
-def choose_bands(n: int, reach: int) -> tuple[int, int]:
-    """(q, bands per phase): the fewest phases q + 1 (q <= 3) that give BANDS_PER_PHASE_STEP
-    bands per phase, bands of at least reach / q points; where none does, as many bands as
-    q = 3 allows, and for a body too small for that, two bands run one after the other (one
-    band a phase needs no spacing)."""
-    per_phase = 1
-    for q in (1, 2, 3):
-        per_phase = min(n // max(-(-reach // q), 1) // (q + 1), MAX_BANDS // (q + 1))
-        if per_phase >= BANDS_PER_PHASE_STEP:
-            return q, per_phase - per_phase % BANDS_PER_PHASE_STEP
-    return (3, per_phase) if per_phase >= 1 else (1, 1)
-
-
-def reverse_slots(partner: np.ndarray, counts: np.ndarray) -> np.ndarray:
-    """For a point-major slot list (n x max_bonds, each row sorted, -1 past its count): the slot
-    of bond (j, i) for every slot of bond (i, j); -1 in unused slots. int32."""
-    n, width = partner.shape
-    valid = np.arange(width)[None, :] < counts[:, None]
-    i = np.repeat(np.arange(n, dtype=np.int64), counts)
-    j = partner[valid].astype(np.int64)
-    keys = i * n + j  # ascending: rows in order, each row sorted
-    where = np.searchsorted(keys, j * n + i)
-    if not np.array_equal(keys[where], j * n + i):
-        raise ValueError("the bond list is not symmetric")
-    slot_of = np.flatnonzero(valid.ravel())
-    out = np.full(n * width, -1, dtype=np.int32)
-    out[slot_of] = slot_of[where]
-    return out
 
 
 @dataclass
@@ -79,33 +41,8 @@ class PairPlan:
     phases: list[list[wp.array]]  # [phase][launch] int32 point indices, in processing order
 
 
-def plan_pairs(partner: np.ndarray, counts: np.ndarray, threads: int, device) -> PairPlan:
-    n = len(counts)
-    valid = np.arange(partner.shape[1])[None, :] < counts[:, None]
-    rows = np.repeat(np.arange(n), counts)
-    reach = int((partner[valid] - rows).max()) if rows.size else 0
-    q, per_phase = choose_bands(n, reach)
-    band_size = max(-(-n // (per_phase * (q + 1))), 1)
-    n_bands = -(-n // band_size)
-    phases = []
-    for phase in range(q + 1):
-        bands = list(range(phase, n_bands, q + 1))
-        use = max(1, min(threads, len(bands)))
-        launches = []
-        for t in range(use):
-            mine = bands[t * len(bands) // use:(t + 1) * len(bands) // use]
-            order = np.concatenate([np.arange(b * band_size, min(n, (b + 1) * band_size)) for b in mine] or [[]])
-            if order.size:
-                launches.append(wp.array(order.astype(np.int32), dtype=wp.int32, device=device))
-        phases.append(launches)
-    rev = wp.array(reverse_slots(partner, counts), dtype=wp.int32, device=device)
-    lower = ((partner < np.arange(n)[:, None]) & valid).sum(axis=1).astype(np.int32)  # rows are sorted
-    return PairPlan(reverse=rev, first_upper=wp.array(lower, dtype=wp.int32, device=device), band_size=band_size,
-                    n_bands=n_bands, phases=phases)
-
-
 @functools.cache
-def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, compressive_failure: bool,
+def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, breaks_in_compression: bool,
                       protected_points: bool, capped: bool = False):
     vec3 = vec3_of(scalar)
     in_stretch = plastic and damage
@@ -179,7 +116,7 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, comp
                     continue
             if wp.static(damage):
                 broke = s >= s0
-                if wp.static(compressive_failure):
+                if wp.static(breaks_in_compression):
                     broke = broke or s <= sc
                 if wp.static(protected_points):
                     if unbreakable[i] != wp.uint8(0) or unbreakable[j] != wp.uint8(0):

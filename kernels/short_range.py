@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import warp as wp
 
-from .bonds import launch_together
-from .types import BROKEN_BELOW, vec3_of
+from .launch import LaunchPlan, launch_together
+from .types import BROKEN_BELOW, ModelArrays, StateArrays, vec3_of
 
 # Contact distance of a broken bond over its reference length (EMU, LAMMPS).
 BROKEN_BOND_CONTACT_FRACTION = 0.9
@@ -204,7 +204,7 @@ def contact_force_kernel(scalar, damage: bool, flags: bool, friction: bool):
     return contact_forces
 
 
-def build_pair_list(model, state) -> None:
+def build_pair_list(model: ModelArrays, state: StateArrays) -> None:
     """Rebuild the Verlet list from the current positions (clears the rebuild flag)."""
     m, pl = model, state.pairs
     gather, fill, _ = pair_list_kernels(m.scalar)
@@ -215,12 +215,12 @@ def build_pair_list(model, state) -> None:
               outputs=[pl.partner, pl.bond_slot, pl.count, pl.needed, pl.rebuild, pl.builds], device=m.device)
 
 
-def update_pair_list(model, state) -> None:
+def update_pair_list(model: ModelArrays, state: StateArrays) -> None:
     """Rebuild the list where the skin criterion asked for it; a conditional node inside a CUDA graph."""
     wp.capture_if(state.pairs.rebuild, on_true=lambda: build_pair_list(model, state))
 
 
-def check_skin(model, state) -> None:
+def check_skin(model: ModelArrays, state: StateArrays) -> None:
     """Flag a rebuild once any point has moved more than half the skin since the last build."""
     m, pl = model, state.pairs
     _, _, check = pair_list_kernels(m.scalar)
@@ -229,19 +229,19 @@ def check_skin(model, state) -> None:
               outputs=[pl.rebuild], device=m.device)
 
 
-def eval_contact_forces(model, state, dt_s: float) -> None:
+def eval_contact_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan, dt_s: float) -> None:
     """acc[i] += the short-range contact accelerations of point i (lane 0 of the partial sums)."""
     m, pl, sr = model, state.pairs, model.short_range
     kernel = contact_force_kernel(m.scalar, m.damage, state.bond_alive is not None, sr.friction > 0)
     inputs = [m.x0, state.u, state.v, pl.partner, pl.bond_slot, pl.count, pl.capacity, state.bond_alive,
               state.plastic_stretch, sr.distance_m, sr.stiffness_s2, sr.friction, 0.25 / dt_s]
     # Each point writes only its own entry: on the CPU the threads take contiguous ranges.
-    parts = m.cpu_threads if m.cpu_pool is not None else 1
+    parts = plan.cpu_threads if plan.pool is not None else 1
     bounds = [round(k * m.n_points / parts) for k in range(parts + 1)]
 
     def launch(part):
         wp.launch(kernel, dim=bounds[part + 1] - bounds[part], inputs=inputs + [bounds[part]], outputs=[state.acc],
                   device=m.device)
 
-    launch_together(m.cpu_pool, launch, range(parts))
+    launch_together(plan.pool, launch, range(parts))
 

@@ -16,7 +16,7 @@ import functools
 import warp as wp
 
 from .short_range import BROKEN_BOND_CONTACT_FRACTION
-from .types import vec3_of
+from .types import ModelArrays, vec3_of
 
 
 @wp.func
@@ -118,11 +118,11 @@ def shift_basis(z: wp.array(dtype=wp.vec3d), inv_beta: wp.float64, q: wp.array(d
     q[i] = z[i] * inv_beta
 
 
-def _common(model):
+def _common(model: ModelArrays) -> list:
     return [float(model.c0), float(model.inv_delta2), int(model.parabolic), float(model.volume_m3)]
 
 
-def eq20_time_steps(model, out):
+def eq20_time_steps(model: ModelArrays, out: wp.array) -> None:
     """out[i] <- Eq 20's bound at point i [s]."""
     k, _ = stiffness_kernels(model.scalar)
     wp.launch(k, dim=model.n_points,
@@ -130,7 +130,7 @@ def eq20_time_steps(model, out):
               outputs=[out], device=model.device)
 
 
-def contact_springs(model) -> tuple[float, float]:
+def contact_springs(model: ModelArrays) -> tuple[float, float]:
     """(C [N/m^7], reach [m]): the short-range contact as a spring on every lattice pair within
     reach = d_max / 0.9, the pairs that touch once crushed ice is packed 10% closer than the
     lattice; the stiffer of the bond and the contact counts. (A broken bond that still pushes is
@@ -142,7 +142,7 @@ def contact_springs(model) -> tuple[float, float]:
     return sr.stiffness_N_m6, sr.distance_m / BROKEN_BOND_CONTACT_FRACTION
 
 
-def apply_stiffness(model, held, w, out):
+def apply_stiffness(model: ModelArrays, held: wp.array, w: wp.array, out: wp.array) -> None:
     """out <- A w, the linearised bond stiffness over the mass [1/s^2], contact springs included."""
     _, k = stiffness_kernels(model.scalar)
     wp.launch(k, dim=model.n_points,
@@ -151,19 +151,21 @@ def apply_stiffness(model, held, w, out):
               outputs=[out], device=model.device)
 
 
-def rayleigh_terms(model, w, aw, out):
+def rayleigh_terms(model: ModelArrays, w: wp.array, aw: wp.array, out: wp.array) -> None:
     """out <- (w . Aw, Aw . Aw), zeroed first."""
     out.zero_()
     wp.launch(dot_products, dim=model.n_points, inputs=[w, aw], outputs=[out], device=model.device)
 
 
-def lanczos_step(model, z, q, q_prev, alpha, beta, out):
+def lanczos_step(model: ModelArrays, z: wp.array, q: wp.array, q_prev: wp.array, alpha: float, beta: float,
+                 out: wp.array) -> None:
     """Orthogonalise z = A q against q and q_prev; out[0] <- |z|^2."""
     out.zero_()
     wp.launch(lanczos_update, dim=model.n_points, inputs=[z, q, q_prev, float(alpha), float(beta)],
               outputs=[out], device=model.device)
 
 
-def next_basis_vector(model, z, beta, q, q_prev):
+def next_basis_vector(model: ModelArrays, z: wp.array, beta: float, q: wp.array, q_prev: wp.array) -> None:
+    """q_prev <- q, q <- z / beta."""
     wp.launch(shift_basis, dim=model.n_points, inputs=[z, 1.0 / float(beta)], outputs=[q, q_prev],
               device=model.device)

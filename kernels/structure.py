@@ -6,19 +6,56 @@ u(n+1) = [dt^2 F(n) - (K dt^2 - 2M) u(n) - (M - C dt/2) u(n-1)] / (M + C dt/2),
 v(n) = (u(n+1) - u(n-1)) / (2 dt),  a(n) = (u(n+1) - 2 u(n) + u(n-1)) / dt^2.
 Stable for omega dt < 2, omega = sqrt(K/M).
 
-History columns (one row every `every` steps, into a ring of `history.shape[0]` rows):
-0 t [s], 1 u [m], 2 v [m/s], 3 a [m/s^2], 4 broken bonds [-], 5 mean damage [-],
-then for each cylinder b: 6+b its load along its load direction [N], 6+B+b its contact count [-],
-then for each probe p: 6+2B+p the displacement of its point along its direction [m].
+The time-series rows (one every `every` steps, into a ring of `history.shape[0]` rows) are
+laid out by `RowLayout`, which the host reads them with too.
 """
 
 import functools
+from dataclasses import dataclass
 
 import warp as wp
 
-from .types import vec3_of
+from .types import ModelArrays, StateArrays, vec3_of
 
-HISTORY_FIXED_COLUMNS = 6
+
+@dataclass(frozen=True)
+class RowLayout:
+    """Columns of a time-series row: t [s], the oscillator's u [m], v [m/s], a [m/s^2], broken
+    bonds [-], mean damage [-]; then each cylinder's load along its load direction [N], then
+    each cylinder's contact count [-], then each probe's displacement along its direction [m];
+    then `extra` columns that other device outputs fill (kernels/energy.py)."""
+
+    cylinders: int
+    probes: int
+    extra: int = 0
+
+    TIME = 0
+    U = 1
+    V = 2
+    A = 3
+    BROKEN = 4
+    DAMAGE = 5
+    FIXED = 6  # the columns above
+
+    def force(self, b: int) -> int:
+        return self.FIXED + b
+
+    def contacts(self, b: int) -> int:
+        return self.FIXED + self.cylinders + b
+
+    def probe(self, p: int) -> int:
+        return self.FIXED + 2 * self.cylinders + p
+
+    @property
+    def first_extra(self) -> int:
+        return self.FIXED + 2 * self.cylinders + self.probes
+
+    @property
+    def width(self) -> int:
+        return self.first_extra + self.extra
+
+
+R = RowLayout
 
 
 @functools.cache
@@ -39,9 +76,9 @@ def advance_kernel(scalar):
         every: wp.int32,
         step: wp.array(dtype=wp.int32),
         sdof_state: wp.array(dtype=wp.float64),
-        body_force: wp.array(dtype=wp.vec3d),
+        cylinder_force: wp.array(dtype=wp.vec3d),
         contacts: wp.array(dtype=wp.int32),
-        body_center: wp.array(dtype=wp.vec3d),
+        cylinder_center: wp.array(dtype=wp.vec3d),
         broken_total: wp.array(dtype=wp.int32),
         damage_sum: wp.array(dtype=wp.float64),
         u: wp.array(dtype=vec3),
@@ -56,7 +93,7 @@ def advance_kernel(scalar):
         v_now = wp.float64(0.0)
         a_now = wp.float64(0.0)
         if sdof_body >= 0:
-            f = wp.dot(body_force[sdof_body], load_direction[sdof_body])
+            f = wp.dot(cylinder_force[sdof_body], load_direction[sdof_body])
             u_prev = sdof_state[0]
             u_now = sdof_state[1]
             half_c = damping * dt * wp.float64(0.5)
@@ -66,46 +103,49 @@ def advance_kernel(scalar):
             a_now = (u_next - wp.float64(2.0) * u_now + u_prev) / (dt * dt)
             sdof_state[0] = u_now
             sdof_state[1] = u_next
-        n_bodies = center0.shape[0]
+        n_cylinders = center0.shape[0]
         if n % every == 0:
             row = (n / every) % history.shape[0]
-            history[row, 0] = t
-            history[row, 1] = u_now
-            history[row, 2] = v_now
-            history[row, 3] = a_now
+            history[row, wp.static(R.TIME)] = t
+            history[row, wp.static(R.U)] = u_now
+            history[row, wp.static(R.V)] = v_now
+            history[row, wp.static(R.A)] = a_now
             broken = int(0)
             damage = wp.float64(0.0)
             for p in range(broken_total.shape[0]):  # one slot per bond-force partition
                 broken += broken_total[p]
                 damage += damage_sum[p]
-            history[row, 4] = wp.float64(broken) * wp.float64(0.5)
-            history[row, 5] = damage / wp.float64(n_points)
-            for b in range(n_bodies):
-                history[row, 6 + b] = wp.dot(body_force[b], load_direction[b])
-                history[row, 6 + n_bodies + b] = wp.float64(contacts[b])
+            history[row, wp.static(R.BROKEN)] = wp.float64(broken) * wp.float64(0.5)
+            history[row, wp.static(R.DAMAGE)] = damage / wp.float64(n_points)
+            for b in range(n_cylinders):  # RowLayout.force, .contacts, .probe
+                history[row, wp.static(R.FIXED) + b] = wp.dot(cylinder_force[b], load_direction[b])
+                history[row, wp.static(R.FIXED) + n_cylinders + b] = wp.float64(contacts[b])
             for p in range(probe_index.shape[0]):
-                history[row, 6 + 2 * n_bodies + p] = wp.dot(wp.vec3d(u[probe_index[p]]), probe_direction[p])
+                history[row, wp.static(R.FIXED) + 2 * n_cylinders + p] = wp.dot(wp.vec3d(u[probe_index[p]]),
+                                                                            probe_direction[p])
         t_next = t + dt
-        for b in range(n_bodies):
+        for b in range(n_cylinders):
             c = center0[b] + velocity[b] * t_next
             if b == sdof_body:
                 c = c + u_next * load_direction[b]
-            body_center[b] = c
-            body_force[b] = wp.vec3d(0.0)
+            cylinder_center[b] = c
+            cylinder_force[b] = wp.vec3d(0.0)
             contacts[b] = 0
         step[0] = n + 1
 
     return advance_structures
 
 
-def advance(model, state):
-    b = model.bodies
+def advance(model: ModelArrays, state: StateArrays, dt_s: float, every: int) -> None:
+    """The oscillator to u_s(n+1) under F(n), row n of the series if n is a multiple of
+    `every`, the cylinders to t(n+1)."""
+    c = model.cylinders
     wp.launch(
         advance_kernel(model.scalar),
         dim=1,
-        inputs=[float(model.dt_s), b.sdof_body, b.mass_kg, b.stiffness_N_m, b.damping_N_s_m,
-                b.center0, b.velocity, b.load_direction, model.n_points, model.series_every_steps],
-        outputs=[state.step, state.sdof_state, state.body_force, state.contacts, state.body_center,
+        inputs=[float(dt_s), c.sdof_body, c.mass_kg, c.stiffness_N_m, c.damping_N_s_m,
+                c.center0, c.velocity, c.load_direction, model.n_points, int(every)],
+        outputs=[state.step, state.sdof_state, state.cylinder_force, state.contacts, state.cylinder_center,
                  state.broken_total, state.damage_sum, state.u, model.probe_index, model.probe_direction,
                  state.history],
         device=model.device,

@@ -1,4 +1,7 @@
-"""Scalar and vector types for the two supported precisions."""
+"""Scalar and vector types for the two supported precisions, and the shapes of the model and
+state the launchers take (structural types, so that kernels/ depends on Warp alone)."""
+
+from typing import Protocol
 
 import warp as wp
 
@@ -21,3 +24,84 @@ def atomics_mode(deterministic: bool) -> dict:
     contributions to each target before adding them, so sums come out bit-identical run to run."""
     return {"deterministic": wp.DeterministicMode.RUN_TO_RUN if deterministic
             else wp.DeterministicMode.NOT_GUARANTEED}
+
+
+class CylinderArrays(Protocol):
+    """The rigid cylinders as the launchers read them (warp_pd.model.Cylinders)."""
+
+    count: int
+    center0: wp.array  # vec3d, axis point at t = 0 [m]
+    velocity: wp.array  # vec3d, prescribed velocity [m/s]
+    axis: wp.array  # vec3d, unit axis [-]
+    radius: wp.array  # float64 [m]
+    load_direction: wp.array  # vec3d, unit direction of the load and of the SDOF motion [-]
+    sdof_body: int  # the cylinder on the oscillator, -1 for none
+    mass_kg: float
+    stiffness_N_m: float
+    damping_N_s_m: float
+
+
+class ShortRangeLaw(Protocol):
+    """Short-range contact constants (warp_pd.model.ShortRange)."""
+
+    distance_m: float
+    stiffness_s2: float
+    stiffness_N_m6: float
+    friction: float
+    skin_m: float
+
+
+class ModelArrays(Protocol):
+    """What the launchers read from the static model (warp_pd.model.Model satisfies it)."""
+
+    device: str
+    scalar: type
+    n_points: int
+    x0: wp.array  # reference positions [m]
+    volume_m3: float
+    density_kg_m3: float
+    point_mass_kg: float
+    bond_partner: wp.array
+    bond_count: wp.array
+    max_bonds: int
+    strides: list[int]  # [slot_stride, point_stride]
+    c0: float
+    inv_delta2: float
+    parabolic: bool
+    plastic: bool
+    damage: bool
+    breaks_in_compression: bool
+    broken_bonds_push: bool
+    s0: float
+    sc: float
+    s_yield: float
+    s_cap: float
+    unbreakable: wp.array | None
+    bc_index: wp.array | None
+    bc_velocity: wp.array | None
+    bc_mask: wp.array | None
+    cylinders: CylinderArrays
+    probe_index: wp.array
+    probe_direction: wp.array
+    short_range: ShortRangeLaw | None
+
+
+class StateArrays(Protocol):
+    """What the launchers read and write in the state (warp_pd.state.State satisfies it)."""
+
+    u: wp.array
+    v: wp.array
+    acc: wp.array
+    bond_alive: wp.array | None
+    plastic_stretch: wp.array | None
+    broken_count: wp.array | None
+    broken_total: wp.array
+    damage_sum: wp.array
+    step: wp.array
+    nonfinite: wp.array
+    sdof_state: wp.array
+    cylinder_center: wp.array
+    cylinder_force: wp.array
+    contacts: wp.array
+    history: wp.array
+    pairs: object | None  # kernels.short_range.PairList

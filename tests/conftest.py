@@ -49,3 +49,26 @@ def make_scenario(**changes) -> Scenario:
             else:
                 node[k] = v
     return parse(Scenario, table)
+
+
+class Sim:
+    """A scenario's model, its solver and a fresh state, stepped at the scenario's dt."""
+
+    def __init__(self, cfg: Scenario, device: str, history_rows: int = 1, dt_s: float | None = None):
+        from warp_pd.model import build_model
+        from warp_pd.solver import Solver
+
+        self.config = cfg
+        self.model = build_model(cfg, device)
+        self.solver = Solver(self.model, cfg.numerics, cfg.output.series_every_steps)
+        self.state = self.solver.new_state(history_rows)
+        self.dt_s = cfg.time.dt_s if dt_s is None else dt_s
+
+    def step(self, n: int = 1) -> None:
+        for _ in range(n):
+            self.solver.step(self.state, self.dt_s)
+
+    def stepper(self, block: int):
+        from warp_pd.solver import Stepper
+
+        return Stepper(self.solver, self.state, self.dt_s, block)

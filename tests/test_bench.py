@@ -6,6 +6,7 @@ import pytest
 
 from warp_pd.bench import block_scenario, bytes_per_step, run_bench
 from warp_pd.model import build_model
+from warp_pd.solver import Solver
 
 
 def test_bench_records_are_consistent(device):
@@ -35,19 +36,20 @@ def test_bytes_moved_per_step_follow_the_layout(device):
     # per bond 4 (partner) + sizeof(s_p), which also marks broken bonds; per point
     # (6 + 3 L) + (12 + 3 L) scalars for L lanes + 4 B of count (no cylinders)
     for m, s in ((m32, 4), (m64, 8)):
-        lanes = m.bond_lanes
-        assert bytes_per_step(m) == m.n_bonds * (4 + s) + m.n_points * ((18 + 6 * lanes) * s + 4)
+        lanes = Solver(m).plan.lanes
+        assert bytes_per_step(m, lanes) == m.n_bonds * (4 + s) + m.n_points * ((18 + 6 * lanes) * s + 4)
     cfg = block_scenario(1000, "float32")
     brittle = build_model(dataclasses.replace(cfg, material=dataclasses.replace(cfg.material, yield_strength_Pa=None)),
                           device)
-    assert not brittle.plastic and bytes_per_step(brittle) == brittle.n_bonds * 5 + brittle.n_points * (
-        (18 + 6 * brittle.bond_lanes) * 4 + 4)  # a 1 B flag per bond, no stretch
+    lanes = Solver(brittle).plan.lanes
+    assert not brittle.plastic and bytes_per_step(brittle, lanes) == brittle.n_bonds * 5 + brittle.n_points * (
+        (18 + 6 * lanes) * 4 + 4)  # a 1 B flag per bond, no stretch
 
 
 def test_automatic_bond_lanes(device):
     # One thread a point on the CPU; on CUDA enough lanes for 2^18 threads, at least 12 slots
     # each: the H100 sweep's best counts for the 1e4 block, the ice case, 1e5 and 1e6 points.
-    from warp_pd.model import choose_bond_lanes
+    from warp_pd.launch_plan import choose_bond_lanes
 
     cases = {(10_648, 122): 8, (24_300, 78): 4, (97_336, 122): 4, (1_000_000, 122): 1}
     for (n, max_bonds), lanes in cases.items():

@@ -8,33 +8,32 @@ import numpy as np
 import pytest
 
 from warp_pd.kernels.bonds import eval_bond_forces
-from warp_pd.model import build_model
-from warp_pd.state import new_state
-
-from .conftest import make_scenario
+from .conftest import Sim, make_scenario
 
 
 def two_points(device, rule="total_stretch"):
     cfg = make_scenario(body={"points": [2, 1, 1], "spacing_m": 0.1, "horizon_ratio": 1.5},
                         material={"compressive_failure": rule}, numerics={"precision": "float64"})
-    model = build_model(cfg, device)
-    assert model.n_bonds == 2
-    return cfg, model, new_state(model, 1)
+    sim = Sim(cfg, device)
+    assert sim.model.n_bonds == 2
+    return sim
 
 
-def bond_force(cfg, model, state, s):
+def bond_force(sim, s):
     """Stretch the bond to s by moving point 1 along it; return the force density on point 0
     along the bond divided by c(|xi|) V, i.e. the elastic stretch s - s_p the law applies."""
+    cfg, model, state = sim.config, sim.model, sim.state
     u = np.zeros((2, 3))
     u[1, 0] = s * model.dx_m
     state.u.assign(u)
-    eval_bond_forces(model, state)
+    eval_bond_forces(model, state, sim.solver.plan)
     c = model.c0 * (1 - model.dx_m**2 * model.inv_delta2)  # parabolic profile at |xi| = dx
     return state.acceleration()[0, 0] * cfg.material.density_kg_m3 / (c * model.volume_m3)
 
 
 def test_elastic_plastic_path(device):
-    cfg, model, state = two_points(device)
+    sim = two_points(device)
+    cfg, model, state = sim.config, sim.model, sim.state
     sy = model.s_yield
     s0 = model.s0
     assert sy == pytest.approx(2.12e6 / (3 * (2 * 0.89e9 / 3)))  # Eq 11
@@ -43,43 +42,50 @@ def test_elastic_plastic_path(device):
     path = [(-0.5 * sy, -0.5 * sy), (-sy, -sy), (-2.0 * sy, -sy), (-2.5 * sy, -sy),
             (-2.0 * sy, -0.5 * sy), (-1.5 * sy, 0.0), (0.0, 1.5 * sy), (0.9 * s0, 0.9 * s0 + 1.5 * sy)]
     for s, elastic in path:
-        assert bond_force(cfg, model, state, s) == pytest.approx(elastic, rel=1e-6, abs=1e-12), s
+        assert bond_force(sim, s) == pytest.approx(elastic, rel=1e-6, abs=1e-12), s
     assert state.plastic_stretch.numpy()[0] == pytest.approx(-1.5 * sy, rel=1e-9)
 
 
 def test_tensile_failure_exactly_at_s0(device):
-    cfg, model, state = two_points(device)
+    sim = two_points(device)
+    cfg, model, state = sim.config, sim.model, sim.state
     s0 = model.s0
-    assert bond_force(cfg, model, state, s0 * (1 - 1e-6)) > 0
+    assert bond_force(sim, s0 * (1 - 1e-6)) > 0
     assert state.broken_total.numpy().sum() == 0
-    assert bond_force(cfg, model, state, s0 * (1 + 1e-6)) == 0.0
+    assert bond_force(sim, s0 * (1 + 1e-6)) == 0.0
     assert state.broken_total.numpy().sum() == 2  # both directions
-    assert bond_force(cfg, model, state, 0.5 * s0) == 0.0  # irreversible
-    assert bond_force(cfg, model, state, -0.5 * model.s_yield) == 0.0
+    assert bond_force(sim, 0.5 * s0) == 0.0  # irreversible
+    assert bond_force(sim, -0.5 * model.s_yield) == 0.0
 
 
 def test_compressive_failure_exactly_at_sc(device):
-    cfg, model, state = two_points(device)
+    sim = two_points(device)
+    cfg, model, state = sim.config, sim.model, sim.state
     sc = model.sc
     assert sc == pytest.approx(-3.07e6 / 0.89e9)  # s_c = -sigma_c / E
-    assert bond_force(cfg, model, state, sc * (1 - 1e-6)) == pytest.approx(-model.s_yield, rel=1e-6)
-    assert bond_force(cfg, model, state, sc * (1 + 1e-6)) == 0.0
+    assert bond_force(sim, sc * (1 - 1e-6)) == pytest.approx(-model.s_yield, rel=1e-6)
+    assert bond_force(sim, sc * (1 + 1e-6)) == 0.0
     assert state.broken_count.numpy().tolist() == [1, 1]
 
 
 def test_never_rule_keeps_compressed_bonds(device):
-    cfg, model, state = two_points(device, rule="never")
-    assert math.isinf(model.sc)
-    assert bond_force(cfg, model, state, 3.0 * -3.07e6 / 0.89e9) == pytest.approx(-model.s_yield, rel=1e-6)
+    sim = two_points(device, rule="never")
+    cfg, model, state = sim.config, sim.model, sim.state
+    assert not model.breaks_in_compression and model.sc == pytest.approx(-3.07e6 / 0.89e9)
+    assert bond_force(sim, 3.0 * -3.07e6 / 0.89e9) == pytest.approx(-model.s_yield, rel=1e-6)
     assert state.broken_total.numpy().sum() == 0
     # tension still breaks at s_0
-    assert bond_force(cfg, model, state, 2 * model.s0) == 0.0
+    assert bond_force(sim, 2 * model.s0) == 0.0
 
 
 def test_protected_point_keeps_its_bonds(device):
+    import dataclasses
+
     import warp as wp
 
-    cfg, model, state = two_points(device)
-    model.unbreakable = wp.array(np.array([1, 0], dtype=np.uint8), dtype=wp.uint8, device=device)
-    assert bond_force(cfg, model, state, 2 * model.s0) == pytest.approx(2 * model.s0, rel=1e-6)
+    sim = two_points(device)
+    cfg, model, state = sim.config, sim.model, sim.state
+    sim.model = dataclasses.replace(model, unbreakable=wp.array(np.array([1, 0], dtype=np.uint8), dtype=wp.uint8,
+                                                                device=device))
+    assert bond_force(sim, 2 * model.s0) == pytest.approx(2 * model.s0, rel=1e-6)
     assert state.broken_total.numpy().sum() == 0

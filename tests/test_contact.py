@@ -4,11 +4,7 @@ the force on the cylinder equals minus the momentum change of the relocated poin
 import numpy as np
 import pytest
 
-from warp_pd.model import build_model
-from warp_pd.solver import step
-from warp_pd.state import new_state
-
-from .conftest import make_scenario
+from .conftest import Sim, make_scenario
 
 
 @pytest.mark.parametrize("axis", [(0.0, 0.0, 1.0), (0.0, 1.0, 0.0)])
@@ -22,15 +18,15 @@ def test_relocation_and_momentum_force(device, axis):
         cylinders={"pin": {"diameter_m": 1.0, "axis": list(axis), "center_m": [0.25 + 0.5 + 0.001, 0.15, 0.15],
                            "speed_m_s": speed, "direction": [-1.0, 0.0, 0.0]}},
     )
-    model = build_model(cfg, device)
-    state = new_state(model, 4)
+    sim = Sim(cfg, device, 4)
+    model, state = sim.model, sim.state
     radius = 0.5
     for n in range(3):
         v_before = state.v.numpy().copy()
-        step(model, state)
+        sim.step()
         v_after = state.v.numpy()
         y = model.x0_host + state.u.numpy()
-        center = state.body_center.numpy()[0]
+        center = state.cylinder_center.numpy()[0]
         rel = y - center
         radial = rel - np.outer(rel @ axis_v, axis_v)
         dist = np.linalg.norm(radial, axis=1)
@@ -39,11 +35,11 @@ def test_relocation_and_momentum_force(device, axis):
         # Eq 15-16, with v_before + a dt the predicted velocity (a = bond forces / rho)
         predicted = v_before + state.acceleration() * dt
         expected = -(cfg.material.density_kg_m3 * model.volume_m3 * (v_after - predicted)).sum(0) / dt
-        assert state.body_force.numpy()[0] == pytest.approx(expected, rel=1e-9, abs=1e-9)
+        assert state.cylinder_force.numpy()[0] == pytest.approx(expected, rel=1e-9, abs=1e-9)
         if n == 0:
             # the first contact: the three points on the cylinder's line of approach, 1 mm in
             assert moved == 3
-            assert state.body_force.numpy()[0][0] == pytest.approx(3 * 920.0 * dx**3 * 1e-3 / dt**2, rel=1e-9)
+            assert state.cylinder_force.numpy()[0][0] == pytest.approx(3 * 920.0 * dx**3 * 1e-3 / dt**2, rel=1e-9)
         if moved:
             assert np.isclose(dist, radius, rtol=1e-9).sum() >= moved  # the moved ones lie on it
-        assert state.body_force.numpy()[0][0] >= 0.0  # the body pushes the cylinder back along +x
+        assert state.cylinder_force.numpy()[0][0] >= 0.0  # the body pushes the cylinder back along +x

@@ -5,23 +5,20 @@ import numpy as np
 import pytest
 
 from warp_pd.kernels.bonds import eval_bond_forces
-from warp_pd.model import build_model
-from warp_pd.state import new_state
-
-from .conftest import make_scenario
+from .conftest import Sim, make_scenario
 from .test_neighbors import brute_force_bonds
 
 
 def test_damage_index_is_eq9(device):
     cfg = make_scenario(body={"points": [8, 5, 4]})
-    model = build_model(cfg, device)
-    state = new_state(model, 1)
+    sim = Sim(cfg, device, 1)
+    model, state = sim.model, sim.state
     x = model.x0_host
     cut = 0.5 * (x[:, 0].min() + x[:, 0].max()) + 0.013  # a plane between lattice layers
     u = np.zeros_like(x)
     u[x[:, 0] > cut, 0] = 0.05  # opens every bond that crosses the plane far beyond s_0
     state.u.assign(u)
-    eval_bond_forces(model, state)
+    eval_bond_forces(model, state, sim.solver.plan)
     bonds = brute_force_bonds(x, model.horizon_m)
     crossing = np.array([sum((x[j, 0] > cut) != (x[i, 0] > cut) for j in b) for i, b in enumerate(bonds)])
     total = np.array([len(b) for b in bonds])
@@ -39,15 +36,15 @@ def test_cpu_partitions_give_identical_results(evaluation):
     for threads in (1, 3):
         cfg = make_scenario(body={"points": [20, 12, 10]}, numerics={"cpu_threads": threads,
                                                                       "bond_evaluation": evaluation})
-        model = build_model(cfg, "cpu")
-        assert model.cpu_threads == threads and (model.pair_plan is not None) == (evaluation == "pairs")
-        state = new_state(model, 1)
+        sim = Sim(cfg, "cpu")
+        model, state, plan = sim.model, sim.state, sim.solver.plan
+        assert plan.cpu_threads == threads and (plan.pair_plan is not None) == (evaluation == "pairs")
         x = model.x0_host
         u = np.zeros_like(x)
         u[x[:, 0] > x[:, 0].mean(), 0] = 0.05
         u += 1e-4 * np.sin(7.0 * x)  # and a smooth field, so every bond carries a force
         state.u.assign(u)
-        eval_bond_forces(model, state)
+        eval_bond_forces(model, state, sim.solver.plan)
         results.append((state.acceleration().copy(), state.broken_count.numpy().copy(),
                         state.broken_total.numpy().sum(), state.damage_sum.numpy().sum()))
     a, b = results
@@ -63,15 +60,15 @@ def test_bond_lanes_give_the_same_forces(device):
     results = []
     for lanes in (1, 4, 32):
         cfg = make_scenario(body={"points": [14, 10, 8]}, numerics={"bond_lanes": lanes})
-        model = build_model(cfg, device)
-        assert model.bond_lanes == lanes
-        state = new_state(model, 1)
+        sim = Sim(cfg, device)
+        model, state = sim.model, sim.state
+        assert sim.solver.plan.lanes == lanes
         x = model.x0_host
         u = np.zeros_like(x)
         u[x[:, 0] > x[:, 0].mean(), 0] = 0.05  # a crack plane
         u += 2e-3 * np.sin(7.0 * x)  # beyond yield in compression in places
         state.u.assign(u)
-        eval_bond_forces(model, state)
+        eval_bond_forces(model, state, sim.solver.plan)
         alive = state.intact()
         results.append((state.acceleration(), state.broken_count.numpy().copy(), alive.sum(),
                         state.plastic_stretch.numpy().copy() if state.plastic_stretch is not None else None))
@@ -91,14 +88,14 @@ def test_broken_marks_match_the_counts(device):
     marks = []
     for material in ({}, {"yield_strength_Pa": None}):
         cfg = make_scenario(material=material, body={"points": [10, 8, 6]})
-        model = build_model(cfg, device)
-        state = new_state(model, 1)
+        sim = Sim(cfg, device, 1)
+        model, state = sim.model, sim.state
         assert (state.bond_alive is None) == model.broken_in_stretch == ("yield_strength_Pa" not in material)
         x = model.x0_host
         u = np.zeros_like(x)
         u[x[:, 0] > x[:, 0].mean(), 0] = 0.05
         state.u.assign(u)
-        eval_bond_forces(model, state)
+        eval_bond_forces(model, state, sim.solver.plan)
         intact = state.intact()
         assert (~intact).sum() == state.broken_total.numpy().sum() == state.broken_count.numpy().sum() > 0
         marks.append(intact)
@@ -111,14 +108,14 @@ def test_pairs_give_the_directed_forces():
     results = []
     for evaluation in ("directed", "pairs"):
         cfg = make_scenario(body={"points": [16, 12, 10]}, numerics={"bond_evaluation": evaluation, "cpu_threads": 2})
-        model = build_model(cfg, "cpu")
-        state = new_state(model, 1)
+        sim = Sim(cfg, "cpu", 1)
+        model, state = sim.model, sim.state
         x = model.x0_host
         u = np.zeros_like(x)
         u[x[:, 0] > x[:, 0].mean(), 0] = 0.05
         u += 2e-3 * np.sin(7.0 * x)
         state.u.assign(u)
-        eval_bond_forces(model, state)
+        eval_bond_forces(model, state, sim.solver.plan)
         results.append((state.acceleration(), state.broken_count.numpy().copy(), state.plastic_stretch.numpy().copy(),
                         state.broken_total.numpy().sum(), state.damage_sum.numpy().sum()))
     (a, broken, sp, total, dsum), (a2, broken2, sp2, total2, dsum2) = results

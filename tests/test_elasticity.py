@@ -16,10 +16,7 @@ import warp as wp
 
 from warp_pd.kernels.bonds import eval_bond_forces
 from warp_pd.kernels.energy import strain_energy_density
-from warp_pd.model import build_model
-from warp_pd.state import new_state
-
-from .conftest import make_scenario
+from .conftest import Sim, make_scenario
 
 E = 0.89e9
 
@@ -55,14 +52,16 @@ def elastic_block(m, name, device):
     cfg = make_scenario(material={"yield_strength_Pa": None, "compressive_strength_Pa": None},
                         body={"points": [side] * 3, "horizon_ratio": float(m), "micromodulus": name},
                         numerics={"precision": "float64"})
-    model = build_model(cfg, device)
+    sim = Sim(cfg, device)
+    model = sim.model
     center = int(np.argmin(np.linalg.norm(model.x0_host - model.x0_host.mean(0), axis=1)))
-    return cfg, model, new_state(model, 1), center
+    return sim, center
 
 
 @pytest.mark.parametrize("name", ["constant", "parabolic"])
 def test_micromodulus_normalisation(device, name):
-    cfg, model, _, _ = elastic_block(3, name, device)
+    sim, _ = elastic_block(3, name, device)
+    cfg, model = sim.config, sim.model
     delta = 3 * cfg.body.dx
     expected = 18 * (2 * E / 3) / (math.pi * delta**4) if name == "constant" else 36 * E / (math.pi * delta**4)
     assert model.c0 == pytest.approx(expected, rel=1e-12)  # Eq 3 / Eq 4
@@ -71,7 +70,8 @@ def test_micromodulus_normalisation(device, name):
 @pytest.mark.parametrize("name", ["constant", "parabolic"])
 @pytest.mark.parametrize("m", [3, 6])
 def test_bulk_energy_density(device, name, m):
-    cfg, model, state, center = elastic_block(m, name, device)
+    sim, center = elastic_block(m, name, device)
+    model, state = sim.model, sim.state
     s = 1e-4
     state.u.assign(s * (model.x0_host - model.x0_host[center]))
     w = wp.zeros(model.n_points, dtype=wp.float64, device=device)
@@ -87,13 +87,14 @@ def test_bulk_energy_density(device, name, m):
 @pytest.mark.parametrize("name", ["constant", "parabolic"])
 @pytest.mark.parametrize("m", [3, 6])
 def test_bulk_force_quadratic_field(device, name, m):
-    cfg, model, state, center = elastic_block(m, name, device)
+    sim, center = elastic_block(m, name, device)
+    cfg, model, state = sim.config, sim.model, sim.state
     alpha = 1e-6  # [1/m]: strains ~1e-6, so the geometric nonlinearity is ~1e-6 relative
     rel = model.x0_host - model.x0_host[center]
     u = np.zeros_like(rel)
     u[:, 0] = alpha * rel[:, 0] ** 2
     state.u.assign(u)
-    eval_bond_forces(model, state)
+    eval_bond_forces(model, state, sim.solver.plan)
     force_density = cfg.material.density_kg_m3 * state.acceleration()[center]
     navier = 2.4 * E * alpha
     assert force_density[0] / navier == pytest.approx(force_quadrature_ratio(m, name), rel=1e-4)

@@ -10,20 +10,16 @@ import warp as wp
 
 from warp_pd.kernels.energy import strain_energy_density
 from warp_pd.model import build_model
-from warp_pd.solver import step
 from warp_pd.stability import stable_steps
-from warp_pd.state import new_state
 
-from .conftest import make_scenario
+from .conftest import Sim, make_scenario
 
 
 def test_elastic_block_conserves_energy(device):
     cfg = make_scenario(material={"yield_strength_Pa": None, "compressive_strength_Pa": None},
                         body={"points": [10, 6, 6]}, numerics={"precision": "float64"})
-    model = build_model(cfg, device)
-    dt_sharp = stable_steps(model).sharp_s
-    model.dt_s = 0.5 * dt_sharp
-    state = new_state(model, 1)
+    sim = Sim(cfg, device, dt_s=0.5 * stable_steps(build_model(cfg, device)).sharp_s)
+    model, state = sim.model, sim.state
     x = model.x0_host
     L = np.ptp(x[:, 0]) + model.dx_m
     u = np.zeros_like(x)
@@ -40,7 +36,7 @@ def test_elastic_block_conserves_energy(device):
     energies, kinetic = [], []
     for _ in range(300):
         U = potential()
-        step(model, state)
+        sim.step()
         v_next = state.v.numpy()
         kinetic.append(0.5 * mass * (v_prev * v_next).sum())
         energies.append(kinetic[-1] + U)

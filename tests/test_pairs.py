@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from warp_pd.errors import ConfigError
-from warp_pd.kernels.pairs import choose_bands, plan_pairs, reverse_slots
+from warp_pd.launch_plan import choose_bands, plan_pairs, reverse_slots
 from warp_pd.model import build_model
+from warp_pd.solver import Solver
 
 from .conftest import make_scenario
 
@@ -54,11 +55,15 @@ def test_phases_cover_every_point_once_in_order():
         assert q * plan.band_size >= reach
 
 
+def solver_of(cfg, device):
+    return Solver(build_model(cfg, device), cfg.numerics)
+
+
 def test_pairs_are_refused_on_cuda_and_with_lanes(device):
     if device.startswith("cuda"):
         with pytest.raises(ConfigError, match="CPU only"):
-            build_model(make_scenario(numerics={"bond_evaluation": "pairs"}), device)
+            solver_of(make_scenario(numerics={"bond_evaluation": "pairs"}), device)
     else:
         with pytest.raises(ConfigError, match="bond_lanes"):
-            build_model(make_scenario(numerics={"bond_evaluation": "pairs", "bond_lanes": 4}), device)
-        assert build_model(make_scenario(numerics={"bond_lanes": 4}), device).pair_plan is None
+            solver_of(make_scenario(numerics={"bond_evaluation": "pairs", "bond_lanes": 4}), device)
+        assert solver_of(make_scenario(numerics={"bond_lanes": 4}), device).plan.pair_plan is None

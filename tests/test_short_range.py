@@ -9,11 +9,9 @@ from warp_pd.errors import StabilityError
 from warp_pd.kernels.short_range import build_pair_list
 from warp_pd.kernels.types import BROKEN_STRETCH
 from warp_pd.model import build_model
-from warp_pd.solver import step
 from warp_pd.stability import check_time_step, stable_steps
-from warp_pd.state import new_state
 
-from .conftest import DEVICES, make_scenario
+from .conftest import DEVICES, Sim, make_scenario
 
 CONTACT = {"short_range": True}
 
@@ -31,30 +29,32 @@ def pair(device, gap_ratio, contact=CONTACT, bonded_material=None, dt=1e-6):
     cfg = make_scenario(body={"points": [2, 1, 1], "spacing_m": 0.1, "horizon_ratio": 1.5},
                         material=bonded_material or {}, contact=contact, time={"dt_s": dt, "duration_s": 1.0},
                         numerics={"precision": "float64"})
-    model = build_model(cfg, device)
-    state = new_state(model, 8)
+    sim = Sim(cfg, device, 8)
+    model, state = sim.model, sim.state
     if bonded_material is None:
         broken_everywhere(state)
     u = np.zeros((2, 3))
     u[1, 0] = (gap_ratio - 1.0) * model.dx_m
     state.u.assign(u)
-    return cfg, model, state
+    return sim
 
 
 def test_spring_law(device):
     # Reference: a_0 = -k (d - r) x_hat with d = min(0.9 |xi|, d_max) = 0.9 dx and
     # k = 15 x 18 K/(pi delta^4) x V / (delta rho) (EMU, LAMMPS peri/pmb).
-    cfg, model, state = pair(device, 0.8)
+    sim = pair(device, 0.8)
+    cfg, model, state = sim.config, sim.model, sim.state
     delta = model.horizon_m
     k = 15.0 * 18.0 * cfg.material.bulk_modulus_Pa / (np.pi * delta**4) * model.volume_m3 / (delta * model.density_kg_m3)
     assert model.short_range.stiffness_s2 == pytest.approx(k, rel=1e-12)
-    step(model, state)
+    sim.step()
     a = state.acceleration()
     assert a[0, 0] == pytest.approx(-k * 0.1 * model.dx_m, rel=1e-9)
     assert a[1, 0] == pytest.approx(-a[0, 0], rel=1e-12)  # Newton's third law
     # At 0.95 dx, closer than the bond's length but not yet 10% shorter: no contact.
-    _, model, state = pair(device, 0.95)
-    step(model, state)
+    sim = pair(device, 0.95)
+    sim.step()
+    state = sim.state
     assert np.abs(state.acceleration()).max() == 0.0
 
 
@@ -64,8 +64,9 @@ def test_intact_bond_feels_no_contact(device):
     material = {"compressive_failure": "never"}
     results = []
     for contact in ({"short_range": False}, CONTACT):
-        _, model, state = pair(device, 0.8, contact=contact, bonded_material=material)
-        step(model, state)
+        sim = pair(device, 0.8, contact=contact, bonded_material=material)
+        state = sim.state
+        sim.step()
         assert state.intact().all()
         results.append(state.acceleration())
     assert np.abs(results[0]).max() > 0
@@ -78,14 +79,14 @@ def test_head_on_rebound_keeps_kinetic_energy(device):
     # omega dt = 0.03 the rebound keeps the kinetic energy to 0.5% (frictionless), and the
     # momentum exactly.
     v0 = 0.5
-    _, model, state = pair(device, 0.95)
-    omega = np.sqrt(2.0 * model.short_range.stiffness_s2)  # relative motion: reduced mass
+    omega = np.sqrt(2.0 * pair(device, 0.95).model.short_range.stiffness_s2)  # relative motion: reduced mass
     dt = 0.03 / omega
-    _, model, state = pair(device, 0.95, dt=dt)
+    sim = pair(device, 0.95, dt=dt)
+    model, state = sim.model, sim.state
     state.v.assign(np.array([[v0, 0, 0], [-v0, 0, 0]]))
     touched = False
     for _ in range(int(4.0 * np.pi / omega / dt) + int(0.2 * model.dx_m / v0 / dt)):
-        step(model, state)
+        sim.step()
         touched |= bool(np.abs(state.acceleration()).max() > 0)
     v = state.v.numpy()
     gap = (model.x0_host[1] + state.u.numpy()[1] - model.x0_host[0] - state.u.numpy()[0])[0]
@@ -107,15 +108,15 @@ def test_friction_is_coulomb_and_only_dissipates(device):
     cfg = make_scenario(body={"points": [2, 1, 1], "spacing_m": 0.1, "horizon_ratio": 1.5},
                         contact={**CONTACT, "friction": mu}, boundary=hold_x, time={"dt_s": 1e-6, "duration_s": 1.0},
                         numerics={"precision": "float64"})
-    model = build_model(cfg, device)
-    state = new_state(model, 8)
+    sim = Sim(cfg, device, 8)
+    model, state = sim.model, sim.state
     broken_everywhere(state)
     state.u.assign(np.array([[0.0, 0, 0], [-(0.1 + overlap) * model.dx_m, 0, 0]]))
     state.v.assign(np.array([[0.0, 0.2, 0.0], [0.0, -0.2, 0.0]]))
     a_n = model.short_range.stiffness_s2 * overlap * model.dx_m
     slips, energies = [0.4], [0.08]
     for _ in range(120):
-        step(model, state)
+        sim.step()
         v = state.v.numpy()
         slips.append(v[0, 1] - v[1, 1])
         energies.append((v**2).sum())
@@ -136,14 +137,14 @@ def test_crushed_block_pressed_by_a_cylinder_does_not_interpenetrate(device):
             contact={"short_range": contact_on}, time={"dt_s": 2e-5, "duration_s": 1.0},
             cylinders={"pin": {"diameter_m": 0.4, "axis": [0.0, 0.0, 1.0], "center_m": [1.0, 0.15, 0.0],
                                "standoff_m": 0.0, "speed_m_s": 10.0, "direction": [-1.0, 0.0, 0.0]}})
-        model = build_model(cfg, device)
-        state = new_state(model, 8)
+        sim = Sim(cfg, device, 8)
+        model, state = sim.model, sim.state
         broken_everywhere(state)
         x0 = model.x0_host
         d_ij = np.minimum(0.9 * np.linalg.norm(x0[:, None] - x0[None], axis=-1), 1.35 * model.dx_m)
         worst = np.inf
         for n in range(1500):  # the cylinder advances 0.3 m, three spacings into the block
-            step(model, state)
+            sim.step()
             if n % 50 == 49:
                 y = x0 + state.u.numpy()
                 r = np.linalg.norm(y[:, None] - y[None], axis=-1)
@@ -163,20 +164,20 @@ def test_pair_list_rebuilt_when_and_only_when_the_skin_says(device):
     for v, expected in ((0.0, 1), (40.0, 5)):
         cfg = make_scenario(body={"points": [4, 3, 2], "spacing_m": 0.1, "horizon_ratio": 1.5}, contact=CONTACT,
                             time={"dt_s": 1e-4, "duration_s": 1.0}, numerics={"precision": "float64"})
-        model = build_model(cfg, device)
-        state = new_state(model, 8)
+        sim = Sim(cfg, device, 8)
+        model, state = sim.model, sim.state
         broken_everywhere(state)
         state.v.fill_(state.v.dtype(v, 0.0, 0.0))
         for _ in range(20):
-            step(model, state)
+            sim.step()
         assert int(state.pairs.builds.numpy()[0]) == expected
         assert np.abs(state.acceleration()).max() == 0.0
 
 
 def test_pair_list_holds_every_pair_within_its_radius(device):
     cfg = make_scenario(body={"points": [7, 6, 5], "spacing_m": 0.1}, contact=CONTACT)
-    model = build_model(cfg, device)
-    state = new_state(model, 1)
+    sim = Sim(cfg, device, 1)
+    model, state = sim.model, sim.state
     rng = np.random.default_rng(3)
     state.u.assign(0.03 * rng.standard_normal((model.n_points, 3)))  # a shuffled lattice
     build_pair_list(model, state)
@@ -238,12 +239,12 @@ def crushing_run(device):
         time={"dt_s": 1e-5, "duration_s": 1.0},
         cylinders={"pin": {"diameter_m": 0.5, "axis": [0.0, 0.0, 1.0], "center_m": [1.3, 0.35, 0.0],
                            "standoff_m": 0.0, "speed_m_s": 5.0, "direction": [-1.0, 0.0, 0.0]}})
-    model = build_model(cfg, device)
-    state = new_state(model, 8)
+    sim = Sim(cfg, device, 8)
+    model, state = sim.model, sim.state
     forces = []
     for _ in range(300):
-        step(model, state)
-        forces.append(state.body_force.numpy()[0, 0])
+        sim.step()
+        forces.append(state.cylinder_force.numpy()[0, 0])
     return np.array(forces), state.broken_count.numpy().sum(), state.u.numpy()
 
 

@@ -1,4 +1,4 @@
-"""Stable time steps: the power-iteration omega_max against a dense eigen-solve of the same
+"""Stable time steps: the Lanczos omega_max against a dense eigen-solve of the same
 linearised stiffness, and Eq 20's bound below the sharp limit (it sums bonds as collinear)."""
 
 import numpy as np
@@ -30,7 +30,7 @@ def dense_stiffness(model):
 
 
 @pytest.mark.parametrize("fixed", [(), ("x-",)])
-def test_power_iteration_matches_dense_eigenvalue(device, fixed):
+def test_lanczos_matches_dense_eigenvalue(device, fixed):
     cfg = make_scenario(body={"points": [6, 5, 4], "horizon_ratio": 2.0},
                         boundary={"fixed_faces": list(fixed), "fixed_layers": 1})
     model = build_model(cfg, device)

@@ -6,11 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from warp_pd.model import build_model
-from warp_pd.solver import Stepper
-from warp_pd.state import new_state
-
-from .conftest import make_scenario
+from .conftest import Sim, make_scenario
 
 
 def test_sdof_free_vibration(device):
@@ -23,12 +19,12 @@ def test_sdof_free_vibration(device):
         cylinders={"structure": {"diameter_m": 1.0, "center_m": [10.0, 0.0, 0.0], "direction": [-1.0, 0.0, 0.0],
                                  "sdof": {"mass_kg": M, "stiffness_N_m": K, "damping_ratio": zeta}}},
     )
-    model = build_model(cfg, device)
-    state = new_state(model, n)
+    sim = Sim(cfg, device, n)
+    state = sim.state
     u0 = 1e-3
     # u(-dt) from the Taylor series with v(0) = 0 and a(0) = -K u0 / M
     state.sdof_state.assign(np.array([u0 * (1 - 0.5 * (omega * dt) ** 2), u0]))
-    Stepper(model, state, block=n).run(n)
+    sim.stepper(block=n).run(n)
     h = state.history.numpy()
     t, u = h[:, 0], h[:, 1]
     wd = omega * math.sqrt(1 - zeta**2)

@@ -16,7 +16,7 @@ def test_scenario_builds_as_specified(device):
     model = build_model(cfg, device)
     assert cfg.body.shape == (93, 10, 10) and model.n_points == 9300
     assert cfg.body.dx == pytest.approx(0.007)
-    b = model.bodies
+    b = model.cylinders
     centers = dict(zip(b.names, b.center0.numpy()))
     span = centers["support_right"][0] - centers["support_left"][0]
     assert span == pytest.approx(0.6, abs=1e-12)
@@ -114,23 +114,22 @@ def test_coarse_beam_stiffness_against_beam_theory(coarse_elastic_run):
 
 
 def test_pin_force_is_the_sum_of_its_points_momentum_change(device):
-    from warp_pd.solver import step
-    from warp_pd.state import new_state
+    from .conftest import Sim
 
     cfg = load_scenario("three_point_bending", COARSE + [f"cylinders.pin.speed_m_s={20 * 0.763e-3}"]).config
-    model = build_model(cfg, device)
-    state = new_state(model, 1)
+    sim = Sim(cfg, device)
+    model, state = sim.model, sim.state
     mass = RHO * model.volume_m3
-    pin = model.bodies.names.index("pin")
+    pin = model.cylinders.names.index("pin")
     top = model.x0_host[:, 2] > 0.035  # the pin touches only the upper half
     for _ in range(30):
         v_before = state.v.numpy().copy()
-        step(model, state)
+        sim.step()
         predicted = v_before + state.acceleration() * cfg.time.dt_s
         # Eq 15-16: F = -sum_k rho V (v_corrected - v_predicted) / dt over the pin's points, along
         # z (in x the symmetry plane also resets velocities, which is no contact force)
         expected = -(mass * (state.v.numpy() - predicted))[top].sum(axis=0) / cfg.time.dt_s
-        assert state.body_force.numpy()[pin][2] == pytest.approx(expected[2], rel=1e-4, abs=1e-6)
+        assert state.cylinder_force.numpy()[pin][2] == pytest.approx(expected[2], rel=1e-4, abs=1e-6)
     assert state.contacts.numpy()[pin] > 0
 
 

@@ -10,15 +10,15 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
 import numpy as np
 
-from .config import Scenario, load_scenario_text
+from .config import Scenario
+from .errors import WarpPdError
 from .geometry import lattice_points
-from .io.hdf5_writer import open_results
+from .io.run_files import read_run
 
 
 def _fit_line(x, y) -> tuple[float, float]:
@@ -69,13 +69,10 @@ def beam_stiffness_theory(config: Scenario) -> float:
 
 def case_metrics(run_dir: Path) -> dict[str, tuple[float | None, float | None]]:
     """{metric: (measured, closed form or None)} of a finished run."""
-    run_dir = Path(run_dir)
-    summary = json.loads((run_dir / "summary.json").read_text())
-    with open_results(run_dir / "results.h5") as f:
-        config = load_scenario_text(f.attrs["scenario_toml"], str(run_dir)).config
-        names = []
-        f.visititems(lambda n, o: names.append(n) if hasattr(o, "shape") else None)
-        data = {n: f[n][:] for n in names}
+    run = read_run(run_dir)
+    if run.summary is None:
+        raise WarpPdError(f"{run_dir} has not finished (no summary.json)")
+    config, data, summary = run.config, run.series, run.summary
     if "platen" in config.cylinders and "wave_probe" in config.probes:
         return bar_metrics(config, data)
     if config.failure is not None:

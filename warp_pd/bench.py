@@ -15,11 +15,12 @@ import time
 import numpy as np
 import warp as wp
 
+from .bench_baselines import PRECOMPRESSION, lammps_baseline, numpy_baseline
 from .config import Scenario, load_scenario
 from .model import Model, build_model
 from .schema import parse
-from .solver import Stepper
-from .state import State, new_state
+from .solver import Solver, Stepper
+from .state import State
 
 # Peak DRAM bandwidth by card name [bytes/s] (vendor data sheets); --peak-bandwidth overrides.
 PEAK_BANDWIDTH = {"H200": 4.8e12, "H100 NVL": 3.9e12, "H100 PCIe": 2.0e12, "H100": 3.35e12,
@@ -28,7 +29,6 @@ PEAK_BANDWIDTH = {"H200": 4.8e12, "H100 NVL": 3.9e12, "H100 PCIe": 2.0e12, "H100
 ICE_MATERIAL = {"density_kg_m3": 920.0, "youngs_modulus_Pa": 0.89e9, "yield_strength_Pa": 2.12e6,
                 "compressive_strength_Pa": 3.07e6}
 DX_M = 0.0867
-PRECOMPRESSION = 1.5e-3  # initial uniform strain of a block: beyond yield (1.19e-3), below s_c (3.45e-3)
 
 
 def block_scenario(points: int, precision: str, lanes: int = 0) -> Scenario:
@@ -45,7 +45,7 @@ def ice_scenario(precision: str, lanes: int = 0) -> Scenario:
     return load_scenario("ice_column", [f"numerics.precision=\"{precision}\"", f"numerics.bond_lanes={lanes}"]).config
 
 
-def bytes_per_step(model: Model) -> float:
+def bytes_per_step(model: Model, lanes: int) -> float:
     """DRAM traffic of one step from the layout, assuming neighbour gathers hit the caches.
 
     Bond force kernel: per directed bond slot the partner index (4 B), the plastic stretch (read,
@@ -57,8 +57,8 @@ def bytes_per_step(model: Model) -> float:
     s = np.dtype(np.float32 if model.scalar is wp.float32 else np.float64).itemsize
     flag = 1 if model.damage and not model.broken_in_stretch else 0
     bonds = model.n_bonds * (4 + flag + (s if model.plastic else 0))
-    lanes_acc = 3 * s * model.bond_lanes  # one partial acceleration per lane, written then read
-    points = model.n_points * (6 * s + lanes_acc + 4 + 12 * s + lanes_acc + (3 * s if model.bodies.count else 0))
+    lanes_acc = 3 * s * lanes  # one partial acceleration per lane, written then read
+    points = model.n_points * (6 * s + lanes_acc + 4 + 12 * s + lanes_acc + (3 * s if model.cylinders.count else 0))
     return float(bonds + points)
 
 
@@ -84,7 +84,7 @@ def peak_bandwidth(device_name: str) -> float | None:
 
 
 def _precompress(model: Model, state: State) -> None:
-    if model.bodies.count:
+    if model.cylinders.count:
         return  # the ice case starts at rest and loads itself through contact
     x = model.x0_host
     u = -PRECOMPRESSION * (x - x.mean(axis=0))
@@ -105,12 +105,20 @@ def _timed(stepper: Stepper, device: str, unit: int, min_s: float) -> tuple[int,
 def bench_case(case: str, config: Scenario, device: str, min_time_s: float = 1.0,
                bandwidth: float | None = None) -> dict:
     t0 = time.perf_counter()
-    model = build_model(config, device)
+    timings = {}
+    model = build_model(config, device, timings)
     build_s = time.perf_counter() - t0
-    state = new_state(model, history_rows=200)
+    with Solver(model, config.numerics, config.output.series_every_steps) as solver:
+        return _bench_model(case, config, device, model, solver, build_s, timings["neighbor_build_s"], min_time_s,
+                            bandwidth)
+
+
+def _bench_model(case: str, config: Scenario, device: str, model: Model, solver: Solver, build_s: float,
+                 neighbor_s: float, min_time_s: float, bandwidth: float | None) -> dict:
+    state = solver.new_state(history_rows=200)
     _precompress(model, state)
     is_cuda = wp.get_device(device).is_cuda
-    stepper = Stepper(model, state, block=100 if is_cuda else 10)
+    stepper = Stepper(solver, state, config.time.dt_s, block=100 if is_cuda else 10)
     t0 = time.perf_counter()
     stepper.run(stepper.block)  # compiles the kernels and captures the graph
     wp.synchronize_device(device)
@@ -122,19 +130,20 @@ def bench_case(case: str, config: Scenario, device: str, min_time_s: float = 1.0
     rec = {
         "device": str(dev), "device_name": dev.name, "case": case, "precision": config.numerics.precision,
         "particles": model.n_points, "bonds": model.n_bonds, "bonds_per_point": model.n_bonds / model.n_points,
-        "neighbor_build_s": model.neighbor_build_s, "model_build_s": build_s, "warmup_s": warmup_s,
+        "neighbor_build_s": neighbor_s, "model_build_s": build_s, "warmup_s": warmup_s,
         "steps": steps, "step_s": step_s, "bond_updates_per_s": model.n_bonds / step_s,
         "simulated_s_per_wall_s": config.time.dt_s / step_s, "dt_s": config.time.dt_s,
         "bytes_per_bond_bond_arrays": bond_b, "bytes_per_bond_all_arrays": all_b,
-        "cpu_threads": model.cpu_threads,
-        "bond_evaluation": "pairs" if model.pair_plan is not None else "directed", "bond_lanes": model.bond_lanes,
+        "cpu_threads": solver.plan.cpu_threads,
+        "bond_evaluation": "pairs" if solver.plan.pair_plan is not None else "directed",
+        "bond_lanes": solver.plan.lanes,
         "peak_memory_bytes": (wp.get_mempool_used_mem_high(dev) if is_cuda
                               else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024),
         "broken_fraction": (float(state.broken_total.numpy().sum()) / model.n_bonds if model.damage else 0.0),
         "finite": bool(np.isfinite(state.u.numpy()).all()),
     }
     if is_cuda:
-        moved = bytes_per_step(model)
+        moved = bytes_per_step(model, solver.plan.lanes)
         bw = bandwidth or peak_bandwidth(dev.name)
         rec["bytes_moved_per_step"] = moved
         rec["achieved_bandwidth_B_per_s"] = moved / step_s
@@ -165,15 +174,11 @@ def run_bench(device: str, sizes: list[int], precisions: list[str], ice: bool = 
             records.append(rec)
             say(format_record(rec))
             if baselines and precision == "float32" and case.startswith("block") and rec["particles"] <= numpy_max:
-                from .bench_baselines import numpy_baseline
-
                 base = numpy_baseline(config, min_time_s)
                 base["ratio_warp_pd_over_this"] = base["step_s"] / rec["step_s"]
                 records.append(base)
                 say(format_record(base))
             if baselines and precision == "float32" and case.startswith("block") and rec["particles"] <= lammps_max:
-                from .bench_baselines import lammps_baseline
-
                 base = lammps_baseline(config, rec["bonds"], min_time_s)
                 if base is not None:
                     base["ratio_warp_pd_over_this"] = base["step_s"] / rec["step_s"]

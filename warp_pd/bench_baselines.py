@@ -15,7 +15,8 @@ import numpy as np
 from .config import Scenario
 from .geometry import lattice_points
 from .model import BOND_TOLERANCE, micromodulus_scale
-from .bench import PRECOMPRESSION
+
+PRECOMPRESSION = 1.5e-3  # initial uniform strain of a block: beyond yield (1.19e-3), below s_c (3.45e-3)
 
 
 def _pairs(points: np.ndarray, delta: float) -> tuple[np.ndarray, np.ndarray]:
@@ -48,6 +49,8 @@ def numpy_baseline(config: Scenario, min_time_s: float = 1.0) -> dict:
     r0 = np.linalg.norm(xi, axis=1).astype(f32)
     c = (micromodulus_scale(config) * (1.0 - r0**2 / delta**2)).astype(f32)
     s0, sc = mat.critical_stretch(body.shape[2] * body.dx)
+    if mat.compressive_failure != "total_stretch":
+        sc = -np.inf
     sy = mat.yield_stretch
     vol, rho, dt = body.dx**3, mat.density_kg_m3, config.time.dt_s
     n = len(x0)

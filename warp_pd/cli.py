@@ -108,36 +108,39 @@ def stats(run_dir: Path = typer.Argument(..., help="a run directory (holding res
     """Load statistics of a run from its results.h5, over the whole run or up to given times."""
     import numpy as np
 
-    from .config import load_scenario_text
-    from .io.hdf5_writer import open_results
-    from .io.summary import load_statistics
+    from .io.run_files import read_run
+    from .io.summary import dominant_frequency, load_statistics
 
-    path = run_dir / "results.h5"
-    if not path.is_file():
-        _fail(WarpPdError(f"no results.h5 in {run_dir}"))
-    with open_results(path) as f:
-        t, force = f["time"][:], f["structure/force"][:]
-        u, v, a = f["structure/u"][:], f["structure/v"][:], f["structure/a"][:]
-        config = load_scenario_text(f.attrs["scenario_toml"], str(path)).config
+    try:
+        run = read_run(run_dir)
+    except WarpPdError as err:
+        _fail(err)
+    config, data, t = run.config, run.series, run.time_s
     name = config.structure_name
-    speed = config.cylinders[name].speed_m_s if name is not None else 0.0
-    keys = ["F_max_N", "F_mean_N", "u_max_m", "u_mean_m", "a_max_m_s2", "velocity_coefficient"]
+    if name is None:
+        _fail(WarpPdError(f"{run_dir}: the scenario has no cylinder, so no load to give statistics of"))
+    zeros = np.zeros(len(t))
+    force = data[f"{name}/force"]
+    u, v, a = (data.get(f"{name}/{k}", zeros) for k in "uva")  # only a cylinder on an oscillator moves
+    speed = config.cylinders[name].speed_m_s
+    keys = ["F_max_N", "F_mean_N"] + (["u_max_m", "u_mean_m", "a_max_m_s2", "velocity_coefficient"]
+                                      if f"{name}/u" in data else [])
+    typer.echo(f"cylinder {name}")
     typer.echo("| until [s] | " + " | ".join(keys) + " |")
     typer.echo("|---" * (len(keys) + 1) + "|")
     for end in sorted(until) + [float(t[-1])] if len(t) else []:
         m = t <= end + 1e-12
         st = load_statistics(t[m], force[m], u[m], v[m], a[m], speed)
         typer.echo(f"| {end:g} | " + " | ".join(f"{st[k]:.4g}" for k in keys) + " |")
-    if name is not None and len(t) > 2:
-        with open_results(path) as f:
-            contacts = f[f"{name}/contacts"][:]
+    if len(t) > 2:
         loaded = force != 0
         window = slice(int(np.argmax(loaded)), None) if loaded.any() else slice(len(t), None)
-        spectrum = np.abs(np.fft.rfft(u - u.mean()))
-        freq = np.fft.rfftfreq(len(u), t[1] - t[0])
+        contacts = data[f"{name}/contacts"]
+        freq = dominant_frequency(t[window], (u if f"{name}/u" in data else force)[window])
+        what = "u" if f"{name}/u" in data else "the load"
         typer.echo(f"after first contact: {1 - loaded[window].mean():.0%} of the rows carry no load, "
-                   f"{contacts[window].mean():.3g} points relocated per row on average; "
-                   f"dominant frequency of u: {freq[1 + np.argmax(spectrum[1:])]:.3g} Hz")
+                   f"{contacts[window].mean() if loaded.any() else 0.0:.3g} points relocated per row on average; "
+                   f"dominant frequency of {what}: " + (f"{freq:.3g} Hz" if freq is not None else "none"))
 
 
 @app.command()

@@ -94,7 +94,8 @@ class Material:
         return self.yield_strength_Pa is not None
 
     def critical_stretch(self, height_m: float) -> tuple[float, float]:
-        """(s_0 > 0, s_c < 0) [-] for a body of height h [m]; s_c = -inf when compressive failure is off."""
+        """(s_0 > 0, s_c = -strength_ratio s_0 < 0) [-] for a body of height h [m]; (inf, -inf) for a
+        material without strengths. Whether bonds break at s_c is `compressive_failure`."""
         if self.flexural_strength_Pa is not None:
             s0 = self.tensile_strength_from_flexural(height_m) / self.youngs_modulus_Pa
         elif self.tensile_strength_Pa is not None:
@@ -103,8 +104,7 @@ class Material:
             s0 = self.compressive_strength_Pa / self.youngs_modulus_Pa / self.strength_ratio
         else:
             return math.inf, -math.inf
-        sc = -self.strength_ratio * s0 if self.compressive_failure == "total_stretch" else -math.inf
-        return s0, sc
+        return s0, -self.strength_ratio * s0
 
     @property
     def yield_stretch(self) -> float:

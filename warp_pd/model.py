@@ -1,12 +1,12 @@
-"""The static, device-resident Model: reference lattice, bonds, material constants, masks and
-rigid bodies. Built once by `build_model(config, device)`; never changed by a step."""
+"""The static, device-resident Model: what the physics needs, and nothing of how a run is
+controlled or launched. The reference lattice of the body, its bonds, the material constants,
+masks, probes and the rigid cylinders. Built once by `build_model(config, device)`; never
+changed by a step."""
 
 from __future__ import annotations
 
 import math
-import os
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,9 +14,8 @@ import warp as wp
 
 from .config import Scenario
 from .geometry import boundary_sets, lattice_points, start_center, unit
-from .errors import ConfigError
+from .errors import WarpPdError
 from .kernels.neighbors import build_bond_list
-from .kernels.pairs import PairPlan, plan_pairs
 from .kernels.types import SCALARS, vec3_of
 
 # Bonds join points with |xi| <= delta (1 + BOND_TOLERANCE): lattice distances that equal the
@@ -25,7 +24,7 @@ BOND_TOLERANCE = 1e-9
 
 
 @dataclass
-class Bodies:
+class Cylinders:
     """Rigid cylinders (device arrays, float64) and the one SDOF oscillator, if any."""
 
     names: list[str]
@@ -35,7 +34,9 @@ class Bodies:
     radius: wp.array  # [m]
     load_direction: wp.array  # unit direction of the reported load and of the SDOF motion [-]
     radius_m: list[float]
+    speed_m_s: list[float]
     axis_host: np.ndarray
+    motion_host: np.ndarray  # unit direction of the prescribed motion, zero for a cylinder at rest [-]
     load_direction_host: np.ndarray
     sdof_body: int = -1
     mass_kg: float = 1.0
@@ -76,8 +77,8 @@ def short_range_of(config: Scenario) -> ShortRange | None:
 
 @dataclass
 class Model:
-    config: Scenario
     device: str
+    body_name: str  # the ice (or beam, bar) lattice's name in the scenario
     scalar: type
     n_points: int
     dx_m: float
@@ -88,8 +89,6 @@ class Model:
     x0: wp.array  # reference positions [m]
     x0_host: np.ndarray  # float64 copy [m]
     bond_partner: wp.array  # int32, slot k of point i at k * slot_stride + i * point_stride
-    deterministic: bool  # float atomics in Warp's deterministic mode
-    bond_lanes: int  # threads sharing each point's bond slots (CUDA); 1 on the CPU
     slot_stride: int
     point_stride: int
     bond_count: wp.array  # int32 per point
@@ -100,9 +99,9 @@ class Model:
     parabolic: bool
     plastic: bool
     damage: bool
-    compressive_failure: bool
-    s0: float
-    sc: float
+    breaks_in_compression: bool  # material.compressive_failure = 'total_stretch' (with damage)
+    s0: float  # critical tensile stretch [-]; inf where bonds cannot break
+    sc: float  # critical compressive stretch [-] (< 0); used only where breaks_in_compression
     s_yield: float
     broken_bonds_push: bool  # broken bonds resist compression (material.broken_bond_compression = 'capped')
     s_cap: float  # the cap of that push, min(s_Y, |s_c|) [-]
@@ -112,28 +111,16 @@ class Model:
     bc_mask: wp.array | None  # per boundary set: 1 for each prescribed velocity component, else 0
     held_host: np.ndarray  # bool per point, in a boundary set
     unbreakable: wp.array | None  # uint8 per point: 1 where bonds may not break (no-failure zones)
-    bodies: Bodies
+    cylinders: Cylinders
     probe_names: list[str]
     probe_index: wp.array  # int32 per probe: the watched point
     probe_direction: wp.array  # vec3d per probe: unit direction of the recorded displacement
-    dt_s: float
-    series_every_steps: int
-    neighbor_build_s: float
-    partition_bounds: list[int]  # directed bond-force ranges of points: [0, ..., n_points]
-    cpu_pool: ThreadPoolExecutor | None  # threads launching the CPU ranges; None on CUDA or one range
-    pair_plan: PairPlan | None  # CPU: bands for evaluating each bond once (kernels/pairs.py)
-    cpu_threads: int  # threads sharing the bond forces (1 on CUDA)
 
     @property
     def broken_in_stretch(self) -> bool:
         """Broken bonds are marked in the plastic stretch (kernels/types.BROKEN_STRETCH), with no
         separate flag array."""
         return self.plastic and self.damage
-
-    @property
-    def partitions(self) -> int:
-        """Slots of the broken-bond counters: one per band or range of points."""
-        return self.pair_plan.n_bands if self.pair_plan is not None else len(self.partition_bounds) - 1
 
     def bond_slot(self, i, k):
         """Index of slot k of point i in the bond arrays."""
@@ -162,14 +149,15 @@ def micromodulus_scale(config: Scenario) -> float:
     return 54.0 * K / (math.pi * delta**4)
 
 
-def _bodies(config: Scenario, points: np.ndarray, device: str) -> Bodies:
-    names, c0, vel, axes, radii, load = [], [], [], [], [], []
+def _cylinders(config: Scenario, points: np.ndarray, device: str) -> Cylinders:
+    names, c0, vel, axes, radii, load, motions = [], [], [], [], [], [], []
     sdof_body, mass, stiff, damp = -1, 1.0, 0.0, 0.0
     for i, (name, cyl) in enumerate(config.cylinders.items()):
         names.append(name)
         c0.append(start_center(points, name, cyl))
         motion = unit(cyl.direction) if cyl.direction is not None else np.zeros(3)
         vel.append(cyl.speed_m_s * motion)
+        motions.append(motion)
         axes.append(unit(cyl.axis))
         radii.append(cyl.radius_m)
         # Load (and oscillator motion) along the drift: opposite to the cylinder's motion.
@@ -185,30 +173,33 @@ def _bodies(config: Scenario, points: np.ndarray, device: str) -> Bodies:
         return wp.array(np.asarray(rows, dtype=np.float64).reshape(-1, 3) if dtype is wp.vec3d
                         else np.asarray(rows, dtype=np.float64), dtype=dtype, device=device)
 
-    return Bodies(names=names, center0=arr(c0), velocity=arr(vel), axis=arr(axes),
-                  radius=arr(radii, wp.float64), load_direction=arr(load), radius_m=radii,
-                  axis_host=np.asarray(axes).reshape(-1, 3), load_direction_host=np.asarray(load).reshape(-1, 3),
-                  sdof_body=sdof_body, mass_kg=mass, stiffness_N_m=stiff, damping_N_s_m=damp)
+    return Cylinders(names=names, center0=arr(c0), velocity=arr(vel), axis=arr(axes),
+                     radius=arr(radii, wp.float64), load_direction=arr(load), radius_m=radii,
+                     speed_m_s=[c.speed_m_s for c in config.cylinders.values()],
+                     axis_host=np.asarray(axes).reshape(-1, 3), motion_host=np.asarray(motions).reshape(-1, 3),
+                     load_direction_host=np.asarray(load).reshape(-1, 3),
+                     sdof_body=sdof_body, mass_kg=mass, stiffness_N_m=stiff, damping_N_s_m=damp)
 
 
-def _no_failure_zones(config: Scenario, points: np.ndarray, bodies: Bodies, device: str):
+def _no_failure_zones(config: Scenario, points: np.ndarray, cylinders: Cylinders, device: str):
     """uint8 per point, 1 within `no_failure_depth_m` of a cylinder's starting surface; None if no zones."""
-    depths = [config.cylinders[n].no_failure_depth_m for n in bodies.names]
+    depths = [config.cylinders[n].no_failure_depth_m for n in cylinders.names]
     if not any(d > 0 for d in depths):
         return None
     mask = np.zeros(len(points), dtype=bool)
-    centers = bodies.center0.numpy()
+    centers = cylinders.center0.numpy()
     for i, depth in enumerate(depths):
         if depth > 0:
-            a = bodies.axis_host[i]
+            a = cylinders.axis_host[i]
             rel = points - centers[i]
             radial = np.linalg.norm(rel - np.outer(rel @ a, a), axis=1)
-            mask |= radial - bodies.radius_m[i] <= depth
+            mask |= radial - cylinders.radius_m[i] <= depth
     return wp.array(mask.astype(np.uint8), dtype=wp.uint8, device=device)
 
 
-def build_model(config: Scenario, device: str) -> Model:
-    """Lay out the lattice, find the bonds and upload everything the kernels need."""
+def build_model(config: Scenario, device: str, timings: dict | None = None) -> Model:
+    """Lay out the lattice, find the bonds and upload everything the kernels need. The
+    neighbour search's wall time goes into `timings["neighbor_build_s"]` if given."""
     scalar = SCALARS[config.numerics.precision]
     body, mat = config.body, config.material
     points = lattice_points(body)
@@ -217,10 +208,14 @@ def build_model(config: Scenario, device: str) -> Model:
     delta = body.horizon_ratio * dx
 
     t0 = time.perf_counter()
-    partner, count, max_bonds, (slot_stride, point_stride) = build_bond_list(points, delta * (1.0 + BOND_TOLERANCE),
-                                                                             device)
+    try:
+        partner, count, max_bonds, (slot_stride, point_stride) = build_bond_list(
+            points, delta * (1.0 + BOND_TOLERANCE), device)
+    except OverflowError as err:
+        raise WarpPdError(str(err)) from None
     n_bonds = int(count.numpy().sum())
-    neighbor_s = time.perf_counter() - t0
+    if timings is not None:
+        timings["neighbor_build_s"] = time.perf_counter() - t0
 
     index, set_velocity, set_mask = boundary_sets(points, body, config.boundary)
     # Held for the stability estimate only where every component is prescribed: freeing a
@@ -235,81 +230,29 @@ def build_model(config: Scenario, device: str) -> Model:
         bc_index = bc_velocity = bc_mask = None
 
     s0, sc = mat.critical_stretch(body.shape[2] * dx)
-    bodies = _bodies(config, points, device)
+    breaks_in_compression = mat.damage and mat.compressive_failure == "total_stretch"
+    cylinders = _cylinders(config, points, device)
     probe_names = list(config.probes)
     probe_idx = [int(np.argmin(((points - np.asarray(p.point_m)) ** 2).sum(axis=1))) for p in config.probes.values()]
     probe_dir = np.asarray([unit(p.direction) for p in config.probes.values()]).reshape(-1, 3)
     volume = dx**3
     x0_np = points.astype(np.float32 if scalar is wp.float32 else np.float64)
-    lanes = choose_bond_lanes(config.numerics.bond_lanes, n, max_bonds, device)
     return Model(
-        config=config, device=str(wp.get_device(device)), scalar=scalar, n_points=n, dx_m=dx,
+        device=str(wp.get_device(device)), body_name=body.name, scalar=scalar, n_points=n, dx_m=dx,
         horizon_m=delta, volume_m3=volume, density_kg_m3=mat.density_kg_m3,
         point_mass_kg=mat.density_kg_m3 * volume,
         x0=wp.array(x0_np, dtype=vec3_of(scalar), device=device), x0_host=points,
-        deterministic=config.numerics.deterministic,
-        bond_lanes=lanes, bond_partner=partner, slot_stride=slot_stride, point_stride=point_stride,
+        bond_partner=partner, slot_stride=slot_stride, point_stride=point_stride,
         bond_count=count, max_bonds=max_bonds, n_bonds=n_bonds,
         c0=micromodulus_scale(config), inv_delta2=1.0 / delta**2,
         parabolic=body.micromodulus == "parabolic", plastic=mat.plastic, damage=mat.damage,
-        compressive_failure=mat.damage and math.isfinite(sc), s0=s0, sc=sc, s_yield=mat.yield_stretch,
+        breaks_in_compression=breaks_in_compression, s0=s0, sc=sc, s_yield=mat.yield_stretch,
         broken_bonds_push=mat.damage and mat.broken_bond_compression == "capped",
-        s_cap=min(mat.yield_stretch, -sc, 1e30), short_range=short_range_of(config),
+        s_cap=min(mat.yield_stretch, -sc if breaks_in_compression else math.inf, 1e30),
+        short_range=short_range_of(config),
         bc_index=bc_index, bc_velocity=bc_velocity, bc_mask=bc_mask, held_host=held,
-        unbreakable=_no_failure_zones(config, points, bodies, device),
-        bodies=bodies, probe_names=probe_names,
+        unbreakable=_no_failure_zones(config, points, cylinders, device),
+        cylinders=cylinders, probe_names=probe_names,
         probe_index=wp.array(np.asarray(probe_idx, dtype=np.int32), dtype=wp.int32, device=device),
-        probe_direction=wp.array(probe_dir, dtype=wp.vec3d, device=device), dt_s=config.time.dt_s,
-        series_every_steps=config.output.series_every_steps, neighbor_build_s=neighbor_s,
-        **_partitions(config, n, device, partner, count, max_bonds, lanes),
+        probe_direction=wp.array(probe_dir, dtype=wp.vec3d, device=device),
     )
-
-
-# Threads a CUDA step should have in flight to hide the latency of the neighbour gathers, and
-# the fewest bond slots each should walk (H100 lane sweep, docs/performance.md: 1e4 points do
-# best with 8 lanes, the ice case and 1e5 points with 4, 1e6 points with 1 or 2).
-CUDA_THREADS_WANTED = 1 << 18
-MIN_SLOTS_PER_THREAD = 12
-
-
-def choose_bond_lanes(requested: int, n_points: int, max_bonds: int, device: str) -> int:
-    """Threads per point for the bond forces: `requested` if given (on any device), else one on
-    the CPU and on CUDA the smallest power of two that gives CUDA_THREADS_WANTED threads,
-    keeping MIN_SLOTS_PER_THREAD slots a thread."""
-    if requested:
-        return requested
-    if not wp.get_device(device).is_cuda:
-        return 1
-    lanes = 1
-    while lanes < 32 and n_points * lanes < CUDA_THREADS_WANTED and max_bonds >= MIN_SLOTS_PER_THREAD * 2 * lanes:
-        lanes *= 2
-    return lanes
-
-
-def evaluates_pairs(config: Scenario, lanes: int, device: str) -> bool:
-    """Whether each bond is evaluated once for both ends (numerics.bond_evaluation)."""
-    mode = config.numerics.bond_evaluation
-    if wp.get_device(device).is_cuda:
-        if mode == "pairs":
-            raise ConfigError("numerics.bond_evaluation", "'pairs' runs on the CPU only; use 'auto' or 'directed'")
-        return False
-    if mode == "pairs" and lanes > 1:
-        raise ConfigError("numerics.bond_evaluation", "'pairs' takes one thread a point: set numerics.bond_lanes to 0 or 1")
-    return mode == "pairs" or (mode == "auto" and lanes == 1)
-
-
-def _partitions(config: Scenario, n_points: int, device: str, partner, count, max_bonds: int, lanes: int) -> dict:
-    """How the CPU shares the bond forces between threads: bands of points for pair evaluation,
-    else contiguous ranges (one range on CUDA)."""
-    threads = config.numerics.cpu_threads or (os.cpu_count() or 1)
-    if evaluates_pairs(config, lanes, device):
-        grid = partner.numpy().reshape(n_points, max(max_bonds, 1)) if max_bonds else np.zeros((n_points, 1), np.int32)
-        plan = plan_pairs(grid, count.numpy(), threads, device)
-        pool = ThreadPoolExecutor(max_workers=threads) if threads > 1 and plan.n_bands > 1 else None
-        return {"partition_bounds": [0, n_points], "cpu_pool": pool, "pair_plan": plan,
-                "cpu_threads": threads if pool is not None else 1}
-    if wp.get_device(device).is_cuda or threads <= 1 or n_points < 2 * 1024:
-        return {"partition_bounds": [0, n_points], "cpu_pool": None, "pair_plan": None, "cpu_threads": 1}
-    bounds = [round(k * n_points / threads) for k in range(threads + 1)]
-    return {"partition_bounds": bounds, "cpu_pool": ThreadPoolExecutor(max_workers=threads), "pair_plan": None,
-            "cpu_threads": threads}

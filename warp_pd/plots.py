@@ -4,15 +4,13 @@ deflection-time curves (Fig. 9)."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
-from .config import load_scenario_text
 from .errors import WarpPdError
 from .failure import beam_deflection, smooth, window_rows
-from .io.hdf5_writer import open_results
+from .io.run_files import read_run
 
 
 def _pyplot():
@@ -39,20 +37,15 @@ def _history(ax, t, y, label, unit, scale=1.0):
 
 def plot_run(run_dir: Path) -> list[Path]:
     """Write the figures of one run into RUN_DIR/plots/ and return their paths."""
-    run_dir = Path(run_dir)
-    path = run_dir / "results.h5"
-    if not path.is_file():
-        raise WarpPdError(f"no results.h5 in {run_dir}")
-    with open_results(path) as f:
-        config = load_scenario_text(f.attrs["scenario_toml"], str(path)).config
-        data = {k: f[k][:] for k in _datasets(f)}
-    out = run_dir / "plots"
+    run = read_run(run_dir)
+    config, data = run.config, run.series
+    out = run.run_dir / "plots"
     out.mkdir(exist_ok=True)
     plt = _pyplot()
     written = []
     t = data["time"]
     if config.failure is not None:
-        written += _beam_plots(plt, out, config, data, t)
+        written += _beam_plots(plt, out, config, data, t, run.summary or {})
     name = config.structure_name
     if name is not None and f"{name}/u" in data:
         window = t >= t[np.flatnonzero(data[f"{name}/force"] != 0)[0]] if np.any(data[f"{name}/force"]) else t >= 0
@@ -80,21 +73,13 @@ def _finish(plt, figure, ax, xlabel, ylabel, title, path) -> None:
     plt.close(figure)
 
 
-def _datasets(f) -> list[str]:
-    names = []
-    f.visititems(lambda n, o: names.append(n) if hasattr(o, "shape") else None)
-    return names
-
-
-def _beam_plots(plt, out: Path, config, data, t) -> list[Path]:
+def _beam_plots(plt, out: Path, config, data, t, summary: dict) -> list[Path]:
     fcfg = config.failure
     dt_row = config.time.dt_s * config.output.series_every_steps
     force = smooth(data[f"{fcfg.cylinder}/force"], window_rows(fcfg, dt_row))
     deflection = beam_deflection(data, config.body.name, fcfg)
     if deflection is None:
         deflection = data[f"{fcfg.cylinder}/displacement"]
-    summary_path = out.parent / "summary.json"
-    summary = json.loads(summary_path.read_text()) if summary_path.is_file() else {}
     figure, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
     ax.plot(deflection * 1e3, force, lw=0.8, label="warp-pd (smoothed load)")
     if summary.get("deflection_at_fail_m") is not None:

@@ -42,6 +42,6 @@ def resume_run(run_dir: Path, options: RunOptions, force: bool = False) -> dict:
     for p in problems:
         warn(f"(forced) {p}")
     loaded = load_scenario_text(text, str(current if current.is_file() else path))
-    run = Run(loaded, RunOptions(device=options.device, out_dir=run_dir, quiet=options.quiet,
-                                 checkpoint_every_s=options.checkpoint_every_s))
-    return run.continue_from(run_dir, arrays, series, attrs)
+    with Run(loaded, RunOptions(device=options.device, out_dir=run_dir, quiet=options.quiet,
+                                checkpoint_every_s=options.checkpoint_every_s)) as run:
+        return run.continue_from(run_dir, arrays, series, attrs)

@@ -1,32 +1,32 @@
 """What the columns of the device's time-series rows mean, and where they go in results.h5.
 
-Layout of a row (kernels/structure.py): time, the oscillator's u, v, a, broken bonds, mean
-damage, then each cylinder's load and contact count, then each probe's displacement.
+The row layout is kernels/structure.py's `RowLayout`, shared with the kernel that writes it.
 """
 
 from __future__ import annotations
 
+from typing import Sequence
+
 import numpy as np
 
-from .kernels.structure import HISTORY_FIXED_COLUMNS
+from .kernels.structure import RowLayout
 from .model import Model
 
 
 class SeriesLayout:
-    def __init__(self, model: Model):
-        b = model.bodies
-        self.body = model.config.body.name
-        self.cylinders = b.names
-        self.sdof = b.names[b.sdof_body] if b.sdof_body >= 0 else None
+    def __init__(self, model: Model, rows: RowLayout, device_columns: Sequence = ()):
+        c = model.cylinders
+        self.rows = rows
+        self.body = model.body_name
+        self.cylinders = c.names
+        self.sdof = c.names[c.sdof_body] if c.sdof_body >= 0 else None
         self.probes = model.probe_names
-        cyl = model.config.cylinders
-        self.speed = {n: cyl[n].speed_m_s for n in b.names}
+        self.speed = dict(zip(c.names, c.speed_m_s))
         # How far the oscillator's u moves the cylinder along its motion direction.
-        self.u_along_motion = {}
-        for i, n in enumerate(b.names):
-            d = cyl[n].direction
-            motion = np.asarray(d, float) / np.linalg.norm(d) if d is not None else np.zeros(3)
-            self.u_along_motion[n] = float(b.load_direction_host[i] @ motion)
+        self.u_along_motion = {n: float(c.load_direction_host[i] @ c.motion_host[i]) for i, n in enumerate(c.names)}
+        self.extra = {}
+        for output in device_columns:
+            self.extra.update(output.units(self.body))
 
     def units(self) -> dict[str, tuple[str, str]]:
         """dataset path -> (unit, description)."""
@@ -44,22 +44,25 @@ class SeriesLayout:
             out[f"{self.sdof}/a"] = ("m/s^2", "oscillator acceleration")
         for p in self.probes:
             out[f"{self.body}/{p}"] = ("m", f"displacement of probe {p} along its direction")
-        return out
+        return {**out, **self.extra}
 
     def columns(self, rows: np.ndarray) -> dict[str, np.ndarray]:
         """dataset path -> values for a block of rows."""
-        nb = len(self.cylinders)
-        t = rows[:, 0]
-        out = {"time": t, f"{self.body}/broken_bonds": rows[:, 4], f"{self.body}/damage_mean": rows[:, 5]}
+        r = self.rows
+        t = rows[:, r.TIME]
+        out = {"time": t, f"{self.body}/broken_bonds": rows[:, r.BROKEN], f"{self.body}/damage_mean": rows[:, r.DAMAGE]}
         for i, n in enumerate(self.cylinders):
-            out[f"{n}/force"] = rows[:, HISTORY_FIXED_COLUMNS + i]
-            out[f"{n}/contacts"] = rows[:, HISTORY_FIXED_COLUMNS + nb + i]
+            out[f"{n}/force"] = rows[:, r.force(i)]
+            out[f"{n}/contacts"] = rows[:, r.contacts(i)]
             travel = self.speed[n] * t
             if n == self.sdof:
-                travel = travel + self.u_along_motion[n] * rows[:, 1]
+                travel = travel + self.u_along_motion[n] * rows[:, r.U]
             out[f"{n}/displacement"] = travel
         if self.sdof is not None:
-            out[f"{self.sdof}/u"], out[f"{self.sdof}/v"], out[f"{self.sdof}/a"] = rows[:, 1], rows[:, 2], rows[:, 3]
+            out[f"{self.sdof}/u"], out[f"{self.sdof}/v"], out[f"{self.sdof}/a"] = (rows[:, r.U], rows[:, r.V],
+                                                                                   rows[:, r.A])
         for k, p in enumerate(self.probes):
-            out[f"{self.body}/{p}"] = rows[:, HISTORY_FIXED_COLUMNS + 2 * nb + k]
+            out[f"{self.body}/{p}"] = rows[:, r.probe(k)]
+        for k, name in enumerate(self.extra):
+            out[name] = rows[:, r.first_extra + k]
         return out

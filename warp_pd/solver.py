@@ -1,46 +1,97 @@
-"""One explicit step as a short list of named launches, and blocks of steps replayed as a
-CUDA graph so that the host is not involved between outputs."""
+"""The solver: one explicit step as a short list of named launches, the strategy those launches
+follow (warp_pd/launch_plan.py), and blocks of steps replayed as a CUDA graph so that the host
+is not involved between outputs."""
 
 from __future__ import annotations
 
+from typing import Protocol, Sequence
+
 import warp as wp
 
+from .config import Numerics
 from .kernels.bonds import eval_bond_forces
 from .kernels.contact import relocate_into_cylinders
 from .kernels.integrate import integrate
+from .kernels.launch import LaunchPlan
 from .kernels.short_range import check_skin, eval_contact_forces, update_pair_list
-from .kernels.structure import advance
+from .kernels.structure import RowLayout, advance
+from .launch_plan import plan_launches
 from .model import Model
-from .state import State
+from .state import State, new_state
 
 
-def step(model: Model, state: State) -> None:
-    """Advance from t(n) to t(n+1)."""
-    contact = model.short_range is not None
-    if contact:
-        update_pair_list(model, state)  # only where a point has moved half the skin since the last build
-    eval_bond_forces(model, state)  # a(n) from u(n); bonds break and yield
-    if contact:
-        eval_contact_forces(model, state, model.dt_s)  # a(n) += contact between points without a bond
-    advance(model, state)  # oscillator to u_s(n+1) under F(n); record row n; cylinders to t(n+1)
-    integrate(model, state)  # v(n+1/2), u(n+1)
-    relocate_into_cylinders(model, state)  # contact at t(n+1): F(n+1)
-    if contact:
-        check_skin(model, state)  # flag a rebuild of the pair list for the next step
+class DeviceColumns(Protocol):
+    """Columns of the time-series row that a device output fills in the step (e.g. energies)."""
+
+    def units(self, body: str) -> dict[str, tuple[str, str]]:
+        """dataset path -> (unit, description), one per column, in column order."""
+
+    def record(self, model: Model, state: State, every: int, first_column: int) -> None:
+        """Launch whatever writes this output's columns of row n at a step n that is a multiple
+        of `every` (the step counter is on the device; the launch must be graph-safe)."""
+
+
+class Solver:
+    """Steps a model: owns the launch plan (and its CPU threads: `close()`, or use `with`).
+
+    `record_every`: a series row every this many steps; `device_columns`: outputs that fill
+    extra columns of each row on the device.
+    """
+
+    def __init__(self, model: Model, numerics: Numerics | None = None, record_every: int = 1,
+                 device_columns: Sequence[DeviceColumns] = ()):
+        self.model = model
+        self.plan: LaunchPlan = plan_launches(model, numerics or Numerics())
+        self.record_every = record_every
+        self.device_columns = list(device_columns)
+        widths = [len(c.units(model.body_name)) for c in self.device_columns]
+        self.rows = RowLayout(model.cylinders.count, len(model.probe_names), sum(widths))
+        self._first_columns = [self.rows.first_extra + sum(widths[:k]) for k in range(len(widths))]
+
+    def new_state(self, history_rows: int = 1) -> State:
+        """The initial state, with a ring of `history_rows` series rows."""
+        return new_state(self.model, self.plan, history_rows, self.rows.width)
+
+    def step(self, state: State, dt_s: float) -> None:
+        """Advance `state` from t(n) to t(n+1) = t(n) + dt_s."""
+        m, plan = self.model, self.plan
+        contact = m.short_range is not None
+        if contact:
+            update_pair_list(m, state)  # only where a point has moved half the skin since the last build
+        eval_bond_forces(m, state, plan)  # a(n) from u(n); bonds break and yield
+        if contact:
+            eval_contact_forces(m, state, plan, dt_s)  # a(n) += contact between points without a bond
+        for output, first in zip(self.device_columns, self._first_columns):
+            output.record(m, state, self.record_every, first)  # row n's extra columns, from u(n)
+        advance(m, state, dt_s, self.record_every)  # oscillator to u_s(n+1) under F(n); row n; cylinders to t(n+1)
+        integrate(m, state, plan.lanes, dt_s)  # v(n+1/2), u(n+1)
+        relocate_into_cylinders(m, state, dt_s, plan.deterministic)  # contact at t(n+1): F(n+1)
+        if contact:
+            check_skin(m, state)  # flag a rebuild of the pair list for the next step
+
+    def close(self) -> None:
+        self.plan.close()
+
+    def __enter__(self) -> "Solver":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
 
 class Stepper:
-    """Runs blocks of `block` steps: a captured graph on CUDA, plain launches on the CPU."""
+    """Runs `state` in blocks of `block` steps of dt_s: a captured graph on CUDA, plain launches
+    on the CPU."""
 
-    def __init__(self, model: Model, state: State, block: int):
-        self.model, self.state, self.block = model, state, block
+    def __init__(self, solver: Solver, state: State, dt_s: float, block: int):
+        self.solver, self.state, self.dt_s, self.block = solver, state, dt_s, block
         self.graph = None
-        self.use_graph = wp.get_device(model.device).is_cuda
+        self.use_graph = wp.get_device(solver.model.device).is_cuda
 
-    def _capture(self):
-        with wp.ScopedCapture(device=self.model.device, force_module_load=True) as capture:
+    def _capture(self) -> None:
+        with wp.ScopedCapture(device=self.solver.model.device, force_module_load=True) as capture:
             for _ in range(self.block):
-                step(self.model, self.state)
+                self.solver.step(self.state, self.dt_s)
         self.graph = capture.graph
 
     def run(self, n_steps: int) -> None:
@@ -54,4 +105,4 @@ class Stepper:
         else:
             rest += full * self.block
         for _ in range(rest):
-            step(self.model, self.state)
+            self.solver.step(self.state, self.dt_s)

@@ -1,5 +1,5 @@
 """Stable time steps of a built model: Eq 20's conservative bound, the sharp central-difference
-limit 2/omega_max from matrix-free power iteration, and the SDOF oscillator's own limit."""
+limit 2/omega_max from a matrix-free Lanczos iteration, and the SDOF oscillator's own limit."""
 
 from __future__ import annotations
 
@@ -73,10 +73,12 @@ def largest_eigenvalue(model: Model, iterations: int, seed: int = 0) -> tuple[fl
     return lam, change, it
 
 
-def stable_steps(model: Model) -> StableSteps:
-    lam, change, it = largest_eigenvalue(model, model.config.numerics.stiffness_iterations)
+def stable_steps(model: Model, iterations: int = 80) -> StableSteps:
+    """The limits of `model`, the sharp one from at most `iterations` Lanczos iterations
+    (numerics.stiffness_iterations)."""
+    lam, change, it = largest_eigenvalue(model, iterations)
     omega = math.sqrt(lam) if lam > 0 else 0.0
-    b = model.bodies
+    b = model.cylinders
     sdof = 2.0 / math.sqrt(b.stiffness_N_m / b.mass_kg) if b.sdof_body >= 0 else math.inf
     return StableSteps(eq20_s=eq20_bound(model), sharp_s=2.0 / omega if omega > 0 else math.inf,
                        omega_max_rad_s=omega, iterations=it, last_change=change, sdof_s=sdof)

@@ -12,8 +12,8 @@ from dataclasses import dataclass, fields
 import numpy as np
 import warp as wp
 
+from .kernels.launch import LaunchPlan
 from .kernels.short_range import PairList, new_pair_list
-from .kernels.structure import HISTORY_FIXED_COLUMNS
 from .kernels.types import BROKEN_BELOW
 from .model import Model
 
@@ -22,7 +22,7 @@ from .model import Model
 class State:
     u: wp.array  # displacement at the current time level [m]
     v: wp.array  # velocity at the previous half step [m/s]
-    acc: wp.array  # acceleration of the last force evaluation, in bond_lanes partial sums [m/s^2]
+    acc: wp.array  # acceleration of the last force evaluation, in the plan's lanes of partial sums [m/s^2]
     bond_alive: wp.array | None  # uint8 per bond slot, 1 while intact (damage without plasticity)
     plastic_stretch: wp.array | None  # s_p per bond slot [-]; BROKEN_STRETCH marks a broken bond
     broken_count: wp.array | None  # broken bonds per point [-]
@@ -31,10 +31,10 @@ class State:
     step: wp.array  # int32[1], steps taken
     nonfinite: wp.array  # int32[1], set when a displacement became NaN or inf
     sdof_state: wp.array  # float64[2], oscillator u(n-1), u(n) [m]
-    body_center: wp.array  # vec3d per cylinder, axis point at the current time level [m]
-    body_force: wp.array  # vec3d per cylinder, contact force of the last relocation [N]
+    cylinder_center: wp.array  # vec3d per cylinder, axis point at the current time level [m]
+    cylinder_force: wp.array  # vec3d per cylinder, contact force of the last relocation [N]
     contacts: wp.array  # int32 per cylinder, points relocated in the last step
-    history: wp.array  # float64 ring of time-series rows (see kernels/structure.py)
+    history: wp.array  # float64 ring of time-series rows (kernels/structure.py: RowLayout)
     # Contact candidates of the short-range contact (None when off): derived from u, so neither
     # checkpointed nor cloned; any step after `assign` rebuilds it.
     pairs: PairList | None = None
@@ -78,33 +78,30 @@ class State:
             self.pairs.builds.zero_()
 
 
-def history_columns(model: Model) -> int:
-    return HISTORY_FIXED_COLUMNS + 2 * model.bodies.count + len(model.probe_names)
-
-
-def new_state(model: Model, history_rows: int) -> State:
-    """The initial state: at rest, undeformed, every bond intact."""
+def new_state(model: Model, plan: LaunchPlan, history_rows: int, history_columns: int) -> State:
+    """The initial state: at rest, undeformed, every bond intact; sized for `plan`'s lanes and
+    counter slots (warp_pd/solver.py: Solver.new_state)."""
     d = model.device
     vec3 = model.vec3
     n, slots = model.n_points, max(model.max_bonds * model.n_points, 1)
-    nb = max(model.bodies.count, 1)
-    center = model.bodies.center0.numpy() if model.bodies.count else np.zeros((1, 3))
+    nb = max(model.cylinders.count, 1)
+    center = model.cylinders.center0.numpy() if model.cylinders.count else np.zeros((1, 3))
     return State(
         u=wp.zeros(n, dtype=vec3, device=d),
         v=wp.zeros(n, dtype=vec3, device=d),
-        acc=wp.zeros(n * model.bond_lanes, dtype=vec3, device=d),
+        acc=wp.zeros(n * plan.lanes, dtype=vec3, device=d),
         bond_alive=wp.ones(slots, dtype=wp.uint8, device=d) if model.damage and not model.broken_in_stretch else None,
         plastic_stretch=wp.zeros(slots, dtype=model.scalar, device=d) if model.plastic else None,
         broken_count=wp.zeros(n, dtype=wp.int32, device=d) if model.damage else None,
-        broken_total=wp.zeros(model.partitions, dtype=wp.int32, device=d),
-        damage_sum=wp.zeros(model.partitions, dtype=wp.float64, device=d),
+        broken_total=wp.zeros(plan.partitions, dtype=wp.int32, device=d),
+        damage_sum=wp.zeros(plan.partitions, dtype=wp.float64, device=d),
         step=wp.zeros(1, dtype=wp.int32, device=d),
         nonfinite=wp.zeros(1, dtype=wp.int32, device=d),
         sdof_state=wp.zeros(2, dtype=wp.float64, device=d),
-        body_center=wp.array(center, dtype=wp.vec3d, device=d),
-        body_force=wp.zeros(nb, dtype=wp.vec3d, device=d),
+        cylinder_center=wp.array(center, dtype=wp.vec3d, device=d),
+        cylinder_force=wp.zeros(nb, dtype=wp.vec3d, device=d),
         contacts=wp.zeros(nb, dtype=wp.int32, device=d),
-        history=wp.zeros((max(history_rows, 1), history_columns(model)), dtype=wp.float64, device=d),
+        history=wp.zeros((max(history_rows, 1), history_columns), dtype=wp.float64, device=d),
         pairs=(new_pair_list(n, model.scalar, model.short_range.list_radius_m, model.short_range.capacity, d)
                if model.short_range is not None else None),
     )

@@ -145,7 +145,7 @@ def dt_fraction_override(scenario: str, overrides: list[str], raw: str, device: 
     if not isinstance(frac, (int, float)) or frac <= 0:
         raise ConfigError(DT_FRACTION_KEY, f"must be a positive number, got {raw!r}")
     config = load_scenario(scenario, overrides).config
-    steps = stable_steps(build_model(config, resolve_device(device)))
+    steps = stable_steps(build_model(config, resolve_device(device)), config.numerics.stiffness_iterations)
     return f"time.dt_s={frac * min(steps.sharp_s, steps.sdof_s)!r}"
 
 

@@ -20,6 +20,7 @@ from ..errors import WarpPdError
 from ..kernels.types import BROKEN_STRETCH
 
 if TYPE_CHECKING:
+    from ..kernels.launch import LaunchPlan
     from ..model import Model
 
 CHECKPOINT = "checkpoint.h5"
@@ -120,21 +121,26 @@ def adopt_broken_flags(arrays: dict, model: Model) -> dict:
     return out
 
 
-def fold_counters(arrays: dict, model: Model) -> dict:
+def fold_counters(arrays: dict, plan: LaunchPlan) -> dict:
     """The broken-bond and damage counters of a checkpoint, one per band or range of the device
-    that wrote it, as this model's slots: the totals in the first."""
+    that wrote it, as this plan's slots: the totals in the first."""
     out = dict(arrays)
     for name, dtype in (("broken_total", np.int32), ("damage_sum", np.float64)):
-        if name in out and np.asarray(out[name]).shape != (model.partitions,):
-            folded = np.zeros(model.partitions, dtype=dtype)
+        if name in out and np.asarray(out[name]).shape != (plan.partitions,):
+            folded = np.zeros(plan.partitions, dtype=dtype)
             folded[0] = np.asarray(out[name]).sum()
             out[name] = folded
     return out
 
 
-def fit_checkpoint(arrays: dict, attrs: dict, model: Model) -> dict:
-    """A checkpoint's state arrays as `model` stores them, whichever device and version wrote
-    them: bond slots in this device's layout, broken flags where this model keeps them, the
-    counters in this device's slots."""
+# State arrays whose names changed: old name -> current name.
+RENAMED = {"body_center": "cylinder_center", "body_force": "cylinder_force"}
+
+
+def fit_checkpoint(arrays: dict, attrs: dict, model: Model, plan: LaunchPlan) -> dict:
+    """A checkpoint's state arrays as `model` stores them under `plan`, whichever device and
+    version wrote them: current names, bond slots in this device's layout, broken flags where
+    this model keeps them, the counters in this plan's slots."""
+    arrays = {RENAMED.get(k, k): v for k, v in arrays.items()}
     saved = (int(attrs.get("slot_stride", model.slot_stride)), int(attrs.get("point_stride", model.point_stride)))
-    return fold_counters(adopt_broken_flags(rearrange_bond_slots(arrays, saved, model), model), model)
+    return fold_counters(adopt_broken_flags(rearrange_bond_slots(arrays, saved, model), model), plan)

@@ -1,0 +1,212 @@
+"""What acts on a run between blocks of steps: the outputs (the series flush, VTK snapshots,
+checkpoints) and the monitors (finite values, contact-list capacity, energy, failure).
+
+Each says when it is next due (`next_due`) and acts when it is (`act`); the host loop runs the
+solver to the earliest due step and lets whoever is due act, in the order they were
+registered (the flush first, so that the monitors see the rows up to that step). `finish`
+runs once after the last step.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import warp as wp
+
+from .errors import InstabilityDetected, WarpPdError
+from .failure import failed, smooth, window_rows
+from .io.checkpoint import write_checkpoint
+from .kernels.energy import kinetic_energy
+from .record import SeriesRecord
+
+NEVER = 2**62
+
+
+@dataclass
+class Span:
+    """Steps done, and the step the run ends at (brought forward when the body fails)."""
+
+    done: int
+    end: int
+    planned: int  # the scenario's step count
+
+
+class Operation:
+    """Acts every `period` steps (0: never by period) and, with `at_end`, at the last step."""
+
+    period: int = 0
+    at_end: bool = False
+
+    def next_due(self, step: int) -> int:
+        return (step // self.period + 1) * self.period if self.period else NEVER
+
+    def due(self, step: int, span: Span) -> bool:
+        return bool(self.period and step % self.period == 0) or (self.at_end and step == span.end)
+
+    def act(self, span: Span) -> None:
+        raise NotImplementedError
+
+    def finish(self, span: Span) -> None:
+        pass
+
+
+class SeriesFlush(Operation):
+    """Copies the rows of the steps since the last flush from the device ring into the record
+    and results.h5."""
+
+    at_end = True
+
+    def __init__(self, state, record: SeriesRecord, writer, every: int, period: int, flushed: int):
+        self.state, self.record, self.writer = state, record, writer
+        self.every, self.period, self.flushed = every, period, flushed
+
+    def act(self, span: Span) -> None:
+        start, end, every = self.flushed, span.done, self.every
+        self.flushed = end
+        count = (end - 1) // every - (start - 1) // every if end > start else 0
+        if count <= 0:
+            return
+        first = ((start + every - 1) // every) % self.state.history.shape[0]
+        rows = self.state.history.numpy()[first:first + count].copy()  # on the CPU numpy() is a view
+        cols = self.record.layout.columns(rows)
+        self.record.append(cols)
+        self.writer.append(cols)
+
+
+class FiniteCheck(Operation):
+    """Stops the run once a displacement became NaN or inf."""
+
+    at_end = True
+
+    def __init__(self, state, dt_s: float, sharp_s: float, period: int):
+        self.state, self.dt_s, self.sharp_s, self.period = state, dt_s, sharp_s, period
+
+    def act(self, span: Span) -> None:
+        if int(self.state.nonfinite.numpy()[0]):
+            raise InstabilityDetected(
+                f"non-finite displacements appeared before step {span.done:,} (t = {span.done * self.dt_s:.6g} s); "
+                f"the run is unstable (dt = {self.dt_s:.4g} s against the sharp limit {self.sharp_s:.4g} s). "
+                "The results written so far stay readable; no summary was written.")
+
+
+class PairCapacityCheck(Operation):
+    """Stops the run once a point had more contact candidates than the pair list holds."""
+
+    at_end = True
+
+    def __init__(self, pairs, dt_s: float, period: int):
+        self.pairs, self.dt_s, self.period = pairs, dt_s, period
+
+    def act(self, span: Span) -> None:
+        needed = int(self.pairs.needed.numpy()[0])
+        if needed > self.pairs.capacity:
+            raise WarpPdError(
+                f"contact.pair_capacity = {self.pairs.capacity} is too small: a point had {needed} contact "
+                f"candidates before step {span.done:,} (t = {span.done * self.dt_s:.6g} s); set "
+                f"contact.pair_capacity to at least {needed} (or lower contact.skin_ratio). No summary was written.")
+
+
+class EnergyCheck(Operation):
+    """Kinetic energy may not exceed what the cylinders put in (x3 for the relocation's
+    impulses); more is energy created by the integrator, i.e. an unstable time step. Not for
+    scenes whose boundary sets drive points, whose work is not recorded."""
+
+    at_end = True
+
+    def __init__(self, model, state, record: SeriesRecord, dt_s: float, sharp_s: float, period: int):
+        self.model, self.state, self.record = model, state, record
+        self.dt_s, self.sharp_s, self.period = dt_s, sharp_s, period
+
+    def act(self, span: Span) -> None:
+        kinetic, work = kinetic_energy(self.model, self.state), self.record.work_J
+        if kinetic > 3.0 * work + 1e-9:
+            raise InstabilityDetected(
+                f"the kinetic energy ({kinetic:.4g} J) at step {span.done:,} (t = {span.done * self.dt_s:.6g} s) "
+                f"exceeds 3x the work the cylinders have done ({work:.4g} J): the integrator is creating energy, the "
+                f"mark of a time step above the stability limit (dt = {self.dt_s:.4g} s, sharp limit "
+                f"{self.sharp_s:.4g} s). The results written so far stay readable; no summary was written.")
+
+
+class FailureWatch(Operation):
+    """Brings the end forward to `run_on_s` after the body fails (failure.stop)."""
+
+    at_end = True
+
+    def __init__(self, failure, body: str, record: SeriesRecord, dt_s: float, period: int, say):
+        self.failure, self.body, self.record = failure, body, record
+        self.dt_s, self.period, self.say = dt_s, period, say
+
+    def act(self, span: Span) -> None:
+        if span.end != span.planned:
+            return  # already seen
+        f, cols = self.failure, self.record.columns()
+        force = smooth(cols[f"{f.cylinder}/force"], window_rows(f, self.record.dt_row_s))
+        if failed(force, cols[f"{self.body}/broken_bonds"], f):
+            span.end = min(span.planned, span.done + int(round(f.run_on_s / self.dt_s)))
+            self.say(f"failure detected at t = {span.done * self.dt_s:.6g} s; "
+                     f"stopping at t = {span.end * self.dt_s:.6g} s")
+
+
+class Snapshots(Operation):
+    """VTK snapshots every `period` steps, and of the final state where none fell due."""
+
+    def __init__(self, writer, model, state, dt_s: float, period: int):
+        self.writer, self.model, self.state, self.dt_s, self.period = writer, model, state, dt_s, period
+
+    def act(self, span: Span) -> None:
+        self.write(span.done)
+
+    def finish(self, span: Span) -> None:
+        if span.done % self.period:
+            self.write(span.done)
+
+    def write(self, step: int) -> None:
+        s, m = self.state, self.model
+        damage = broken = None
+        if s.broken_count is not None:
+            broken = s.broken_count.numpy()
+            damage = broken / np.maximum(m.bond_count.numpy(), 1)
+        centers = s.cylinder_center.numpy()[: m.cylinders.count]
+        self.writer.write(step * self.dt_s, m.x0_host, s.u.numpy(), s.v.numpy(), damage, broken, centers)
+
+
+class WallClock:
+    """Wall seconds of a run, counting those of the runs it resumes."""
+
+    def __init__(self, before_s: float = 0.0):
+        self.before_s, self.t0 = before_s, time.perf_counter()
+
+    def total_s(self) -> float:
+        return self.before_s + time.perf_counter() - self.t0
+
+
+class Checkpoints(Operation):
+    """A checkpoint at the first flush after every `every_s` wall seconds, and one at the end;
+    `save` also on demand (a stop)."""
+
+    def __init__(self, out: Path, state, record: SeriesRecord, attrs: dict, snapshots: Snapshots | None,
+                 clock: WallClock, every_s: float | None, period: int):
+        self.out, self.state, self.record, self.attrs, self.snapshots = out, state, record, attrs, snapshots
+        self.clock, self.every_s, self.period = clock, every_s, period if every_s else 0
+        self.last = time.perf_counter()
+
+    def act(self, span: Span) -> None:
+        now = time.perf_counter()
+        if now - self.last >= self.every_s:
+            self.save(span.done)
+            self.last = now
+
+    def finish(self, span: Span) -> None:
+        if self.every_s:
+            self.save(span.done)
+
+    def save(self, step: int) -> None:
+        attrs = {"step": step, **self.attrs,
+                 "snapshot_index": self.snapshots.writer.index if self.snapshots is not None else 0,
+                 "wall_s": self.clock.total_s(), "written_at": _dt.datetime.now().isoformat(timespec="seconds")}
+        write_checkpoint(self.out, {k: a.numpy() for k, a in self.state.saved_arrays().items()}, attrs,
+                         self.record.columns())
