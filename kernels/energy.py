@@ -1,4 +1,4 @@
-"""Diagnostics: strain and kinetic energy (not launched in the step loop).
+"""Diagnostics: strain and kinetic energy (launched in the step only for output.energy_series).
 
 Bond energy density for the elastic part of the stretch: w = c (s - s_p)^2 |xi| / 2 [J/m^6];
 point strain energy density W_i = (1/2) sum_j w V_j [J/m^3] (the half shares each bond
@@ -13,11 +13,16 @@ from .types import BROKEN_BELOW, ModelArrays, StateArrays, vec3_of
 
 
 @functools.cache
-def energy_kernel(scalar, parabolic: bool, plastic: bool, damage: bool):
+def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool):
+    """(point_energy, accumulate): W_i into an array; and, at a step n that is a multiple of
+    `every`, sum_i W_i V (from u(n)) and sum_i 1/2 m |v_i|^2 (v(n - 1/2)) added into sums[0:2]
+    (other steps return at once). On CUDA those sums are float64 atomics, whose last bits may
+    vary run to run; nothing in the step reads them."""
     vec3 = vec3_of(scalar)
 
-    @wp.kernel(module="unique", enable_backward=False)
-    def point_energy(
+    @wp.func
+    def density(
+        i: int,
         x0: wp.array(dtype=vec3),
         u: wp.array(dtype=vec3),
         partner: wp.array(dtype=wp.int32),
@@ -29,9 +34,7 @@ def energy_kernel(scalar, parabolic: bool, plastic: bool, damage: bool):
         c0: wp.float64,
         inv_delta2: wp.float64,
         volume: wp.float64,
-        strain_energy_density: wp.array(dtype=wp.float64),
     ):
-        i = wp.tid()
         total = wp.float64(0.0)
         for k in range(bond_count[i]):
             b = k * slot_stride + i * point_stride
@@ -52,15 +55,76 @@ def energy_kernel(scalar, parabolic: bool, plastic: bool, damage: bool):
             if wp.static(parabolic):
                 c = c0 * (wp.float64(1.0) - r0 * r0 * inv_delta2)
             total += wp.float64(0.5) * c * s * s * r0 * volume
-        strain_energy_density[i] = wp.float64(0.5) * total
+        return wp.float64(0.5) * total
 
-    return point_energy
+    @wp.kernel(module="unique", enable_backward=False)
+    def point_energy(
+        x0: wp.array(dtype=vec3),
+        u: wp.array(dtype=vec3),
+        partner: wp.array(dtype=wp.int32),
+        slot_stride: wp.int32,
+        point_stride: wp.int32,
+        bond_count: wp.array(dtype=wp.int32),
+        alive: wp.array(dtype=wp.uint8),
+        plastic_stretch: wp.array(dtype=scalar),
+        c0: wp.float64,
+        inv_delta2: wp.float64,
+        volume: wp.float64,
+        strain_energy_density: wp.array(dtype=wp.float64),
+    ):
+        i = wp.tid()
+        strain_energy_density[i] = density(i, x0, u, partner, slot_stride, point_stride, bond_count, alive,
+                                           plastic_stretch, c0, inv_delta2, volume)
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def accumulate(
+        step: wp.array(dtype=wp.int32),
+        every: wp.int32,
+        x0: wp.array(dtype=vec3),
+        u: wp.array(dtype=vec3),
+        v: wp.array(dtype=vec3),
+        partner: wp.array(dtype=wp.int32),
+        slot_stride: wp.int32,
+        point_stride: wp.int32,
+        bond_count: wp.array(dtype=wp.int32),
+        alive: wp.array(dtype=wp.uint8),
+        plastic_stretch: wp.array(dtype=scalar),
+        c0: wp.float64,
+        inv_delta2: wp.float64,
+        volume: wp.float64,
+        half_mass: wp.float64,
+        sums: wp.array(dtype=wp.float64),
+    ):
+        i = wp.tid()
+        if step[0] % every != 0:
+            return
+        w = density(i, x0, u, partner, slot_stride, point_stride, bond_count, alive, plastic_stretch, c0,
+                    inv_delta2, volume)
+        vi = wp.vec3d(v[i])
+        wp.atomic_add(sums, 0, w * volume)
+        wp.atomic_add(sums, 1, half_mass * wp.dot(vi, vi))
+
+    return point_energy, accumulate
+
+
+@wp.kernel(enable_backward=False)
+def store_energy_row(step: wp.array(dtype=wp.int32), every: wp.int32, first_column: wp.int32,
+                     sums: wp.array(dtype=wp.float64), history: wp.array2d(dtype=wp.float64)):
+    """At a recorded step: the sums into the row's columns, then cleared for the next row."""
+    n = step[0]
+    if n % every != 0:
+        return
+    row = (n / every) % history.shape[0]
+    history[row, first_column] = sums[0]
+    history[row, first_column + 1] = sums[1]
+    sums[0] = wp.float64(0.0)
+    sums[1] = wp.float64(0.0)
 
 
 def strain_energy_density(model: ModelArrays, state: StateArrays, out: wp.array) -> None:
     """out[i] <- W_i [J/m^3]."""
     m = model
-    wp.launch(energy_kernel(m.scalar, m.parabolic, m.plastic, m.damage), dim=m.n_points,
+    wp.launch(energy_kernels(m.scalar, m.parabolic, m.plastic, m.damage)[0], dim=m.n_points,
               inputs=[m.x0, state.u, m.bond_partner, *m.strides, m.bond_count, state.bond_alive, state.plastic_stretch,
                       float(m.c0), float(m.inv_delta2), float(m.volume_m3)],
               outputs=[out], device=m.device)
@@ -85,3 +149,18 @@ def kinetic_energy(model: ModelArrays, state: StateArrays) -> float:
     wp.launch(kinetic_energy_kernel(model.scalar), dim=model.n_points,
               inputs=[state.v, 0.5 * float(model.point_mass_kg)], outputs=[out], device=model.device)
     return float(out.numpy()[0])
+
+
+def record_energies(model: ModelArrays, state: StateArrays, every: int, first_column: int, sums: wp.array) -> None:
+    """Strain and kinetic energy [J] into columns first_column, first_column + 1 of row n of the
+    series ring, at a step n that is a multiple of `every` (graph-safe: the step is read on the
+    device). `sums` is float64[2] scratch, zero on entry."""
+    m = model
+    _, accumulate = energy_kernels(m.scalar, m.parabolic, m.plastic, m.damage)
+    wp.launch(accumulate, dim=m.n_points,
+              inputs=[state.step, int(every), m.x0, state.u, state.v, m.bond_partner, *m.strides, m.bond_count,
+                      state.bond_alive, state.plastic_stretch, float(m.c0), float(m.inv_delta2), float(m.volume_m3),
+                      0.5 * float(m.point_mass_kg)],
+              outputs=[sums], device=m.device)
+    wp.launch(store_energy_row, dim=1, inputs=[state.step, int(every), int(first_column), sums],
+              outputs=[state.history], device=m.device)

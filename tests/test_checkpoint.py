@@ -197,3 +197,16 @@ def test_counters_fold_into_this_devices_slots():
     assert back["broken_total"].tolist() == [10, 0, 0] and back["damage_sum"].tolist() == [0.75, 0.0, 0.0]
     same = fold_counters(cpu, SimpleNamespace(partitions=3))
     assert same["broken_total"] is cpu["broken_total"]  # a matching layout is left alone
+
+
+def test_old_array_names_are_renamed_on_resume():
+    # Checkpoints written before the cylinders' arrays were renamed resume with the new names.
+    from types import SimpleNamespace
+
+    from warp_pd.io.checkpoint import fit_checkpoint
+
+    model = SimpleNamespace(slot_stride=1, point_stride=3, broken_in_stretch=False)
+    old = {"body_center": np.ones((1, 3)), "body_force": np.zeros((1, 3)), "u": np.zeros((2, 3))}
+    out = fit_checkpoint(old, {"slot_stride": 1, "point_stride": 3}, model, SimpleNamespace(partitions=1))
+    assert sorted(out) == ["cylinder_center", "cylinder_force", "u"]
+    assert out["cylinder_center"].tolist() == [[1.0, 1.0, 1.0]]

@@ -143,3 +143,19 @@ def test_plot_writes_the_beam_figures(coarse_elastic_run):
     for name in ["load_deflection.png", "deflection_time.png"]:
         png = f"{coarse_elastic_run['run_dir']}/plots/{name}"
         assert open(png, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+def test_stats_gives_the_beams_pin_load(coarse_elastic_run):
+    # A scene whose loaded cylinder has no oscillator: stats gives the load statistics of the
+    # summary's cylinder (the pin), with the summary's values, and no displacement columns.
+    from typer.testing import CliRunner
+
+    from warp_pd.cli import app
+
+    result = CliRunner().invoke(app, ["stats", coarse_elastic_run["run_dir"]])
+    assert result.exit_code == 0, result.output
+    assert coarse_elastic_run["structure"] in result.output.splitlines()[0]
+    row = [cell.strip() for cell in result.output.splitlines()[3].strip("|").split("|")]
+    assert len(row) == 3  # until, F_max, F_mean
+    assert float(row[1]) == pytest.approx(coarse_elastic_run["F_max_N"], rel=1e-3)  # printed to 4 digits
+    assert float(row[2]) == pytest.approx(coarse_elastic_run["F_mean_N"], rel=1e-3)

@@ -1,5 +1,6 @@
-"""What acts on a run between blocks of steps: the outputs (the series flush, VTK snapshots,
-checkpoints) and the monitors (finite values, contact-list capacity, energy, failure).
+"""What acts on a run: between blocks of steps the outputs (the series flush, VTK snapshots,
+checkpoints) and the monitors (finite values, contact-list capacity, energy, failure); inside
+the step, outputs that fill columns of the series rows on the device (`EnergySeries`).
 
 Each says when it is next due (`next_due`) and acts when it is (`act`); the host loop runs the
 solver to the earliest due step and lets whoever is due act, in the order they were
@@ -20,7 +21,7 @@ import warp as wp
 from .errors import InstabilityDetected, WarpPdError
 from .failure import failed, smooth, window_rows
 from .io.checkpoint import write_checkpoint
-from .kernels.energy import kinetic_energy
+from .kernels.energy import kinetic_energy, record_energies
 from .record import SeriesRecord
 
 NEVER = 2**62
@@ -210,3 +211,21 @@ class Checkpoints(Operation):
                  "wall_s": self.clock.total_s(), "written_at": _dt.datetime.now().isoformat(timespec="seconds")}
         write_checkpoint(self.out, {k: a.numpy() for k, a in self.state.saved_arrays().items()}, attrs,
                          self.record.columns())
+
+
+class EnergySeries:
+    """The body's strain energy (from u(n)) and kinetic energy (from v(n - 1/2), leapfrog's
+    velocity) in every series row, computed on the device (output.energy_series). Costs about
+    one more pass over the bonds at each recorded step."""
+
+    def __init__(self):
+        self._sums = None
+
+    def units(self, body: str) -> dict[str, tuple[str, str]]:
+        return {f"{body}/strain_energy": ("J", "elastic strain energy of the body, sum of W_i V"),
+                f"{body}/kinetic_energy": ("J", "kinetic energy of the body at the previous half step")}
+
+    def record(self, model, state, every: int, first_column: int) -> None:
+        if self._sums is None:
+            self._sums = wp.zeros(2, dtype=wp.float64, device=model.device)
+        record_energies(model, state, every, first_column, self._sums)

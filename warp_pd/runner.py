@@ -21,7 +21,7 @@ from .io.checkpoint import fit_checkpoint
 from .io.hdf5_writer import SeriesWriter
 from .io.summary import format_table, write_json_atomic
 from .model import build_model
-from .outputs import (Checkpoints, EnergyCheck, FailureWatch, FiniteCheck, Operation,
+from .outputs import (Checkpoints, EnergyCheck, EnergySeries, FailureWatch, FiniteCheck, Operation,
                       PairCapacityCheck, SeriesFlush, Snapshots, Span, WallClock)
 from .progress import Progress
 from .record import SeriesRecord
@@ -144,7 +144,7 @@ class Run:
         self.model = build_model(config, self.device, self.timings)
         self.steps: StableSteps = stable_steps(self.model, config.numerics.stiffness_iterations)
         self.warnings = check_time_step(self.dt_s, self.steps, config.time.allow_unstable_dt)
-        device_columns = []  # outputs that fill columns of the series rows on the device
+        device_columns = [EnergySeries()] if config.output.energy_series else []
         self.solver = Solver(self.model, config.numerics, self.sched.every, device_columns)
         self.state = self.solver.new_state(self.sched.flush_steps // self.sched.every)
         self.stepper = Stepper(self.solver, self.state, self.dt_s, self.sched.block)
