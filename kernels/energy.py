@@ -9,15 +9,18 @@ import functools
 
 import warp as wp
 
+from .launch import LaunchPlan, launch_together
 from .types import BROKEN_BELOW, ModelArrays, StateArrays, vec3_of
 
 
 @functools.cache
 def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool):
     """(point_energy, accumulate): W_i into an array; and, at a step n that is a multiple of
-    `every`, sum_i W_i V (from u(n)) and sum_i 1/2 m |v_i|^2 (v(n - 1/2)) added into sums[0:2]
-    (other steps return at once). On CUDA those sums are float64 atomics, whose last bits may
-    vary run to run; nothing in the step reads them."""
+    `every`, for the points first_point, first_point + 1, ... of one range, sum_i W_i V (from
+    u(n)) and sum_i 1/2 m |v_i|^2 (v(n - 1/2)) added into sums[2 slot], sums[2 slot + 1] (other
+    steps return at once). On the CPU each range is one serial launch, so the sums are the same
+    bits every run; on CUDA they are float64 atomics, whose last bits may vary run to run
+    (nothing in the step reads them)."""
     vec3 = vec3_of(scalar)
 
     @wp.func
@@ -93,16 +96,18 @@ def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool):
         inv_delta2: wp.float64,
         volume: wp.float64,
         half_mass: wp.float64,
+        first_point: wp.int32,
+        slot: wp.int32,
         sums: wp.array(dtype=wp.float64),
     ):
-        i = wp.tid()
+        i = wp.tid() + first_point
         if step[0] % every != 0:
             return
         w = density(i, x0, u, partner, slot_stride, point_stride, bond_count, alive, plastic_stretch, c0,
                     inv_delta2, volume)
         vi = wp.vec3d(v[i])
-        wp.atomic_add(sums, 0, w * volume)
-        wp.atomic_add(sums, 1, half_mass * wp.dot(vi, vi))
+        wp.atomic_add(sums, 2 * slot, w * volume)
+        wp.atomic_add(sums, 2 * slot + 1, half_mass * wp.dot(vi, vi))
 
     return point_energy, accumulate
 
@@ -110,15 +115,21 @@ def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool):
 @wp.kernel(enable_backward=False)
 def store_energy_row(step: wp.array(dtype=wp.int32), every: wp.int32, first_column: wp.int32,
                      sums: wp.array(dtype=wp.float64), history: wp.array2d(dtype=wp.float64)):
-    """At a recorded step: the sums into the row's columns, then cleared for the next row."""
+    """At a recorded step: the ranges' sums, added in range order, into the row's columns; then
+    cleared for the next row."""
     n = step[0]
     if n % every != 0:
         return
     row = (n / every) % history.shape[0]
-    history[row, first_column] = sums[0]
-    history[row, first_column + 1] = sums[1]
-    sums[0] = wp.float64(0.0)
-    sums[1] = wp.float64(0.0)
+    strain = wp.float64(0.0)
+    kinetic = wp.float64(0.0)
+    for k in range(sums.shape[0] / 2):
+        strain += sums[2 * k]
+        kinetic += sums[2 * k + 1]
+        sums[2 * k] = wp.float64(0.0)
+        sums[2 * k + 1] = wp.float64(0.0)
+    history[row, first_column] = strain
+    history[row, first_column + 1] = kinetic
 
 
 def strain_energy_density(model: ModelArrays, state: StateArrays, out: wp.array) -> None:
@@ -151,16 +162,29 @@ def kinetic_energy(model: ModelArrays, state: StateArrays) -> float:
     return float(out.numpy()[0])
 
 
-def record_energies(model: ModelArrays, state: StateArrays, every: int, first_column: int, sums: wp.array) -> None:
+def energy_ranges(plan: LaunchPlan, n_points: int) -> list[int]:
+    """Bounds of the ranges of points the energy sums are split into: one per CPU thread of
+    the plan (one on CUDA)."""
+    parts = plan.cpu_threads if plan.pool is not None else 1
+    return [round(k * n_points / parts) for k in range(parts + 1)]
+
+
+def record_energies(model: ModelArrays, state: StateArrays, plan: LaunchPlan, every: int, first_column: int,
+                    sums: wp.array) -> None:
     """Strain and kinetic energy [J] into columns first_column, first_column + 1 of row n of the
     series ring, at a step n that is a multiple of `every` (graph-safe: the step is read on the
-    device). `sums` is float64[2] scratch, zero on entry."""
+    device). `sums`: float64 scratch, two per range of `energy_ranges`, zero on entry."""
     m = model
     _, accumulate = energy_kernels(m.scalar, m.parabolic, m.plastic, m.damage)
-    wp.launch(accumulate, dim=m.n_points,
-              inputs=[state.step, int(every), m.x0, state.u, state.v, m.bond_partner, *m.strides, m.bond_count,
-                      state.bond_alive, state.plastic_stretch, float(m.c0), float(m.inv_delta2), float(m.volume_m3),
-                      0.5 * float(m.point_mass_kg)],
-              outputs=[sums], device=m.device)
+    bounds = energy_ranges(plan, m.n_points)
+    inputs = [state.step, int(every), m.x0, state.u, state.v, m.bond_partner, *m.strides, m.bond_count,
+              state.bond_alive, state.plastic_stretch, float(m.c0), float(m.inv_delta2), float(m.volume_m3),
+              0.5 * float(m.point_mass_kg)]
+
+    def launch(part):
+        wp.launch(accumulate, dim=bounds[part + 1] - bounds[part], inputs=inputs + [bounds[part], part],
+                  outputs=[sums], device=m.device)
+
+    launch_together(plan.pool, launch, range(len(bounds) - 1))
     wp.launch(store_energy_row, dim=1, inputs=[state.step, int(every), int(first_column), sums],
               outputs=[state.history], device=m.device)

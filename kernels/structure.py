@@ -65,7 +65,7 @@ def advance_kernel(scalar):
     @wp.kernel(module="unique", enable_backward=False)
     def advance_structures(
         dt: wp.float64,
-        sdof_body: wp.int32,
+        sdof_cylinder: wp.int32,
         mass: wp.float64,
         stiffness: wp.float64,
         damping: wp.float64,
@@ -92,8 +92,8 @@ def advance_kernel(scalar):
         u_next = wp.float64(0.0)
         v_now = wp.float64(0.0)
         a_now = wp.float64(0.0)
-        if sdof_body >= 0:
-            f = wp.dot(cylinder_force[sdof_body], load_direction[sdof_body])
+        if sdof_cylinder >= 0:
+            f = wp.dot(cylinder_force[sdof_cylinder], load_direction[sdof_cylinder])
             u_prev = sdof_state[0]
             u_now = sdof_state[1]
             half_c = damping * dt * wp.float64(0.5)
@@ -126,7 +126,7 @@ def advance_kernel(scalar):
         t_next = t + dt
         for b in range(n_cylinders):
             c = center0[b] + velocity[b] * t_next
-            if b == sdof_body:
+            if b == sdof_cylinder:
                 c = c + u_next * load_direction[b]
             cylinder_center[b] = c
             cylinder_force[b] = wp.vec3d(0.0)
@@ -143,7 +143,7 @@ def advance(model: ModelArrays, state: StateArrays, dt_s: float, every: int) -> 
     wp.launch(
         advance_kernel(model.scalar),
         dim=1,
-        inputs=[float(dt_s), c.sdof_body, c.mass_kg, c.stiffness_N_m, c.damping_N_s_m,
+        inputs=[float(dt_s), c.sdof_cylinder, c.mass_kg, c.stiffness_N_m, c.damping_N_s_m,
                 c.center0, c.velocity, c.load_direction, model.n_points, int(every)],
         outputs=[state.step, state.sdof_state, state.cylinder_force, state.contacts, state.cylinder_center,
                  state.broken_total, state.damage_sum, state.u, model.probe_index, model.probe_direction,

@@ -35,7 +35,7 @@ class CylinderArrays(Protocol):
     axis: wp.array  # vec3d, unit axis [-]
     radius: wp.array  # float64 [m]
     load_direction: wp.array  # vec3d, unit direction of the load and of the SDOF motion [-]
-    sdof_body: int  # the cylinder on the oscillator, -1 for none
+    sdof_cylinder: int  # the cylinder on the oscillator, -1 for none
     mass_kg: float
     stiffness_N_m: float
     damping_N_s_m: float

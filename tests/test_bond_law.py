@@ -2,7 +2,6 @@
 Fig. 2: elastic, yield in compression at s - s_p = -s_Y, elastic unloading, no yield in
 tension, irreversible failure at s_0 in tension and at s_c in compression."""
 
-import math
 
 import numpy as np
 import pytest
@@ -33,7 +32,7 @@ def bond_force(sim, s):
 
 def test_elastic_plastic_path(device):
     sim = two_points(device)
-    cfg, model, state = sim.config, sim.model, sim.state
+    model, state = sim.model, sim.state
     sy = model.s_yield
     s0 = model.s0
     assert sy == pytest.approx(2.12e6 / (3 * (2 * 0.89e9 / 3)))  # Eq 11
@@ -48,7 +47,7 @@ def test_elastic_plastic_path(device):
 
 def test_tensile_failure_exactly_at_s0(device):
     sim = two_points(device)
-    cfg, model, state = sim.config, sim.model, sim.state
+    model, state = sim.model, sim.state
     s0 = model.s0
     assert bond_force(sim, s0 * (1 - 1e-6)) > 0
     assert state.broken_total.numpy().sum() == 0
@@ -60,7 +59,7 @@ def test_tensile_failure_exactly_at_s0(device):
 
 def test_compressive_failure_exactly_at_sc(device):
     sim = two_points(device)
-    cfg, model, state = sim.config, sim.model, sim.state
+    model, state = sim.model, sim.state
     sc = model.sc
     assert sc == pytest.approx(-3.07e6 / 0.89e9)  # s_c = -sigma_c / E
     assert bond_force(sim, sc * (1 - 1e-6)) == pytest.approx(-model.s_yield, rel=1e-6)
@@ -70,7 +69,7 @@ def test_compressive_failure_exactly_at_sc(device):
 
 def test_never_rule_keeps_compressed_bonds(device):
     sim = two_points(device, rule="never")
-    cfg, model, state = sim.config, sim.model, sim.state
+    model, state = sim.model, sim.state
     assert not model.breaks_in_compression and model.sc == pytest.approx(-3.07e6 / 0.89e9)
     assert bond_force(sim, 3.0 * -3.07e6 / 0.89e9) == pytest.approx(-model.s_yield, rel=1e-6)
     assert state.broken_total.numpy().sum() == 0
@@ -84,7 +83,7 @@ def test_protected_point_keeps_its_bonds(device):
     import warp as wp
 
     sim = two_points(device)
-    cfg, model, state = sim.config, sim.model, sim.state
+    model, state = sim.model, sim.state
     sim.model = dataclasses.replace(model, unbreakable=wp.array(np.array([1, 0], dtype=np.uint8), dtype=wp.uint8,
                                                                 device=device))
     assert bond_force(sim, 2 * model.s0) == pytest.approx(2 * model.s0, rel=1e-6)

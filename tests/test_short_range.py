@@ -165,7 +165,7 @@ def test_pair_list_rebuilt_when_and_only_when_the_skin_says(device):
         cfg = make_scenario(body={"points": [4, 3, 2], "spacing_m": 0.1, "horizon_ratio": 1.5}, contact=CONTACT,
                             time={"dt_s": 1e-4, "duration_s": 1.0}, numerics={"precision": "float64"})
         sim = Sim(cfg, device, 8)
-        model, state = sim.model, sim.state
+        state = sim.state
         broken_everywhere(state)
         state.v.fill_(state.v.dtype(v, 0.0, 0.0))
         for _ in range(20):
@@ -240,7 +240,7 @@ def crushing_run(device):
         cylinders={"pin": {"diameter_m": 0.5, "axis": [0.0, 0.0, 1.0], "center_m": [1.3, 0.35, 0.0],
                            "standoff_m": 0.0, "speed_m_s": 5.0, "direction": [-1.0, 0.0, 0.0]}})
     sim = Sim(cfg, device, 8)
-    model, state = sim.model, sim.state
+    state = sim.state
     forces = []
     for _ in range(300):
         sim.step()

@@ -310,8 +310,8 @@ class Output:
     checkpoint_every_s: float = spec("wall-clock seconds between checkpoints (checkpoint.h5); 0 for none "
                                      "(an interrupted run still writes one)", 0.0, check=non_negative)
     energy_series: bool = spec("also record the body's strain and kinetic energy in every series row "
-                               "(<body>/strain_energy, <body>/kinetic_energy [J]); about one more bond pass "
-                               "per recorded step", False)
+                               "(<body>/strain_energy, <body>/kinetic_energy [J]); one more bond pass per "
+                               "recorded step", False)
     structure: str | None = spec("name of the cylinder whose load statistics the summary reports; "
                                  "default: the one with an oscillator, else the first", None)
 

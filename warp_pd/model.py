@@ -38,7 +38,7 @@ class Cylinders:
     axis_host: np.ndarray
     motion_host: np.ndarray  # unit direction of the prescribed motion, zero for a cylinder at rest [-]
     load_direction_host: np.ndarray
-    sdof_body: int = -1
+    sdof_cylinder: int = -1
     mass_kg: float = 1.0
     stiffness_N_m: float = 0.0
     damping_N_s_m: float = 0.0
@@ -151,7 +151,7 @@ def micromodulus_scale(config: Scenario) -> float:
 
 def _cylinders(config: Scenario, points: np.ndarray, device: str) -> Cylinders:
     names, c0, vel, axes, radii, load, motions = [], [], [], [], [], [], []
-    sdof_body, mass, stiff, damp = -1, 1.0, 0.0, 0.0
+    sdof_cylinder, mass, stiff, damp = -1, 1.0, 0.0, 0.0
     for i, (name, cyl) in enumerate(config.cylinders.items()):
         names.append(name)
         c0.append(start_center(points, name, cyl))
@@ -165,7 +165,7 @@ def _cylinders(config: Scenario, points: np.ndarray, device: str) -> Cylinders:
         if cyl.sdof is not None:
             if cyl.sdof.direction is not None:
                 drift = unit(cyl.sdof.direction)
-            sdof_body, mass, stiff = i, cyl.sdof.mass_kg, cyl.sdof.stiffness_N_m
+            sdof_cylinder, mass, stiff = i, cyl.sdof.mass_kg, cyl.sdof.stiffness_N_m
             damp = 2.0 * cyl.sdof.damping_ratio * math.sqrt(stiff * mass)
         load.append(drift)
 
@@ -178,7 +178,7 @@ def _cylinders(config: Scenario, points: np.ndarray, device: str) -> Cylinders:
                      speed_m_s=[c.speed_m_s for c in config.cylinders.values()],
                      axis_host=np.asarray(axes).reshape(-1, 3), motion_host=np.asarray(motions).reshape(-1, 3),
                      load_direction_host=np.asarray(load).reshape(-1, 3),
-                     sdof_body=sdof_body, mass_kg=mass, stiffness_N_m=stiff, damping_N_s_m=damp)
+                     sdof_cylinder=sdof_cylinder, mass_kg=mass, stiffness_N_m=stiff, damping_N_s_m=damp)
 
 
 def _no_failure_zones(config: Scenario, points: np.ndarray, cylinders: Cylinders, device: str):

@@ -21,7 +21,7 @@ import warp as wp
 from .errors import InstabilityDetected, WarpPdError
 from .failure import failed, smooth, window_rows
 from .io.checkpoint import write_checkpoint
-from .kernels.energy import kinetic_energy, record_energies
+from .kernels.energy import energy_ranges, kinetic_energy, record_energies
 from .record import SeriesRecord
 
 NEVER = 2**62
@@ -215,8 +215,8 @@ class Checkpoints(Operation):
 
 class EnergySeries:
     """The body's strain energy (from u(n)) and kinetic energy (from v(n - 1/2), leapfrog's
-    velocity) in every series row, computed on the device (output.energy_series). Costs about
-    one more pass over the bonds at each recorded step."""
+    velocity) in every series row, computed on the device (output.energy_series): one more
+    directed pass over the bonds at each recorded step, in float64."""
 
     def __init__(self):
         self._sums = None
@@ -225,7 +225,8 @@ class EnergySeries:
         return {f"{body}/strain_energy": ("J", "elastic strain energy of the body, sum of W_i V"),
                 f"{body}/kinetic_energy": ("J", "kinetic energy of the body at the previous half step")}
 
-    def record(self, model, state, every: int, first_column: int) -> None:
+    def record(self, model, state, plan, every: int, first_column: int) -> None:
         if self._sums is None:
-            self._sums = wp.zeros(2, dtype=wp.float64, device=model.device)
-        record_energies(model, state, every, first_column, self._sums)
+            self._sums = wp.zeros(2 * (len(energy_ranges(plan, model.n_points)) - 1), dtype=wp.float64,
+                                  device=model.device)
+        record_energies(model, state, plan, every, first_column, self._sums)

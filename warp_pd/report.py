@@ -1,9 +1,10 @@
-"""What a run reports: the cost estimate before it starts and the summary (summary.json) at
-its end."""
+"""What a run reports: the cost estimate before it starts (a short timed run of the real
+stepper) and the summary (summary.json) at its end."""
 
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import warp as wp
@@ -16,12 +17,36 @@ from .iso19906 import ice_geometry, iso19906_summary
 from .kernels.energy import kinetic_energy, strain_energy_density
 from .model import Model
 from .record import SeriesRecord
+from .solver import Stepper
 from .stability import StableSteps
 from .state import State
 
 
 def versions() -> dict:
     return {"warp_pd_version": __version__, "warp_version": wp.config.version}
+
+
+def estimate_step_time(stepper: Stepper, budget_s: float = 0.5) -> float:
+    """Wall seconds per step, measured on the real arrays, which are then restored.
+
+    The first block compiles the kernels (and captures the graph on CUDA); it is not timed.
+    """
+    state, device = stepper.state, stepper.solver.model.device
+    saved = state.clone()
+    stepper.run(stepper.block if stepper.use_graph else 1)
+    wp.synchronize_device(device)
+    unit = stepper.block if stepper.use_graph else 1
+    taken, t0 = 0, time.perf_counter()
+    while True:
+        stepper.run(unit)
+        wp.synchronize_device(device)
+        taken += unit
+        elapsed = time.perf_counter() - t0
+        if elapsed > budget_s or taken >= 20 * unit:
+            break
+    state.assign(saved)
+    wp.synchronize_device(device)
+    return elapsed / taken
 
 
 def cost_report(config: Scenario, model: Model, n_steps: int, steps: StableSteps, step_s: float,

@@ -5,9 +5,7 @@ host touches the device only there."""
 from __future__ import annotations
 
 import datetime as _dt
-import math
 import sys
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,7 +23,8 @@ from .outputs import (Checkpoints, EnergyCheck, EnergySeries, FailureWatch, Fini
                       PairCapacityCheck, SeriesFlush, Snapshots, Span, WallClock)
 from .progress import Progress
 from .record import SeriesRecord
-from .report import cost_report, run_summary, versions
+from .report import cost_report, estimate_step_time, run_summary, versions
+from .schedule import schedule
 from .series import SeriesLayout
 from .signals import StopRequest
 from .solver import Solver, Stepper
@@ -40,29 +39,6 @@ class RunOptions:
     dry_run: bool = False
     runs_root: Path = Path("runs")
     checkpoint_every_s: float | None = None  # wall seconds; None: the scenario's output.checkpoint_every_s
-
-
-@dataclass(frozen=True)
-class Schedule:
-    """Step counts of the run and its triggers."""
-
-    n_steps: int
-    every: int  # record a series row every this many steps
-    flush_steps: int  # steps between flushes (a multiple of `every`)
-    snapshot_steps: int  # steps between VTK snapshots, 0 for none
-    block: int  # steps per device block (a CUDA graph), dividing both trigger intervals
-
-
-def schedule(config: Scenario) -> Schedule:
-    dt = config.time.dt_s
-    n_steps = max(1, int(round(config.time.duration_s / dt)))
-    every = config.output.series_every_steps
-    flush = max(1, int(round(config.output.flush_interval_s / dt)))
-    flush = every * math.ceil(flush / every)
-    snap = int(round(config.output.snapshot_interval_s / dt)) if config.output.snapshot_interval_s > 0 else 0
-    g = math.gcd(flush, snap) if snap else flush
-    block = max(d for d in range(1, min(g, 200) + 1) if g % d == 0)
-    return Schedule(n_steps=n_steps, every=every, flush_steps=flush, snapshot_steps=snap, block=block)
 
 
 def quiet_warp() -> None:
@@ -80,29 +56,6 @@ def resolve_device(name: str) -> str:
         available = ", ".join(str(d) for d in wp.get_devices())
         raise WarpPdError(f"device {name!r} is not available here (available: {available})") from None
     return str(device)
-
-
-def estimate_step_time(stepper: Stepper, budget_s: float = 0.5) -> float:
-    """Wall seconds per step, measured on the real arrays, which are then restored.
-
-    The first block compiles the kernels (and captures the graph on CUDA); it is not timed.
-    """
-    state, device = stepper.state, stepper.solver.model.device
-    saved = state.clone()
-    stepper.run(stepper.block if stepper.use_graph else 1)
-    wp.synchronize_device(device)
-    unit = stepper.block if stepper.use_graph else 1
-    taken, t0 = 0, time.perf_counter()
-    while True:
-        stepper.run(unit)
-        wp.synchronize_device(device)
-        taken += unit
-        elapsed = time.perf_counter() - t0
-        if elapsed > budget_s or taken >= 20 * unit:
-            break
-    state.assign(saved)
-    wp.synchronize_device(device)
-    return elapsed / taken
 
 
 def _new_run_dir(config: Scenario, options: RunOptions) -> Path:

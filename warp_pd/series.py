@@ -19,7 +19,7 @@ class SeriesLayout:
         self.rows = rows
         self.body = model.body_name
         self.cylinders = c.names
-        self.sdof = c.names[c.sdof_body] if c.sdof_body >= 0 else None
+        self.sdof = c.names[c.sdof_cylinder] if c.sdof_cylinder >= 0 else None
         self.probes = model.probe_names
         self.speed = dict(zip(c.names, c.speed_m_s))
         # How far the oscillator's u moves the cylinder along its motion direction.

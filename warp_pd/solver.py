@@ -26,7 +26,7 @@ class DeviceColumns(Protocol):
     def units(self, body: str) -> dict[str, tuple[str, str]]:
         """dataset path -> (unit, description), one per column, in column order."""
 
-    def record(self, model: Model, state: State, every: int, first_column: int) -> None:
+    def record(self, model: Model, state: State, plan: LaunchPlan, every: int, first_column: int) -> None:
         """Launch whatever writes this output's columns of row n at a step n that is a multiple
         of `every` (the step counter is on the device; the launch must be graph-safe)."""
 
@@ -62,7 +62,7 @@ class Solver:
         if contact:
             eval_contact_forces(m, state, plan, dt_s)  # a(n) += contact between points without a bond
         for output, first in zip(self.device_columns, self._first_columns):
-            output.record(m, state, self.record_every, first)  # row n's extra columns, from u(n)
+            output.record(m, state, plan, self.record_every, first)  # row n's extra columns, from u(n)
         advance(m, state, dt_s, self.record_every)  # oscillator to u_s(n+1) under F(n); row n; cylinders to t(n+1)
         integrate(m, state, plan.lanes, dt_s)  # v(n+1/2), u(n+1)
         relocate_into_cylinders(m, state, dt_s, plan.deterministic)  # contact at t(n+1): F(n+1)

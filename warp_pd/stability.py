@@ -79,7 +79,7 @@ def stable_steps(model: Model, iterations: int = 80) -> StableSteps:
     lam, change, it = largest_eigenvalue(model, iterations)
     omega = math.sqrt(lam) if lam > 0 else 0.0
     b = model.cylinders
-    sdof = 2.0 / math.sqrt(b.stiffness_N_m / b.mass_kg) if b.sdof_body >= 0 else math.inf
+    sdof = 2.0 / math.sqrt(b.stiffness_N_m / b.mass_kg) if b.sdof_cylinder >= 0 else math.inf
     return StableSteps(eq20_s=eq20_bound(model), sharp_s=2.0 / omega if omega > 0 else math.inf,
                        omega_max_rad_s=omega, iterations=it, last_change=change, sdof_s=sdof)
 
