@@ -2,6 +2,8 @@
 
     python benchmarks/beam_study.py --device cuda --rates 1,5,10,20,50 --heights 10 \
         --resolution-rate 10 --resolution-heights 5,10,20 --out runs/beam_study
+    python benchmarks/beam_study.py --rates 10 --resolution-heights 5,10 --out runs/beam_energy \
+        --set 'body.surface_correction="energy"'
 
 Each case is an ordinary run of the built-in `three_point_bending` scenario with `--set`
 overrides: the pin speed as a multiple of the test's 0.763 mm/s, and the lattice as a number
@@ -62,10 +64,10 @@ def theory():
 ELASTIC = ["material.yield_strength_Pa=1e12", "material.flexural_strength_Pa=1e12"]
 
 
-def run_case(height_points, rate, device, out: Path, elastic: bool = False) -> dict:
+def run_case(height_points, rate, device, out: Path, elastic: bool = False, extra: tuple = ()) -> dict:
     """Run a case (or take a finished one), its failure statistics recomputed from results.h5."""
     case = out / f"h{height_points}_rate{rate:g}{'_elastic' if elastic else ''}"
-    overrides = beam_overrides(height_points, rate)
+    overrides = beam_overrides(height_points, rate) + list(extra)
     if elastic:  # 0.15 mm of pin travel at 20x: well short of failure, several beam periods
         overrides += ELASTIC + [f"time.duration_s={0.2 / rate!r}"]
     loaded = load_scenario("three_point_bending", overrides)
@@ -91,6 +93,8 @@ def main():
     ap.add_argument("--out", default="runs/beam_study")
     ap.add_argument("--elastic", action="store_true",
                     help="no yield and no failure: the stiffness of the elastic PD beam (stops at 1 / (20 x rate) s)")
+    ap.add_argument("--set", dest="sets", action="append", default=[],
+                    help="a further override for every case, e.g. body.surface_correction='\"energy\"'")
     args = ap.parse_args()
     out = Path(args.out)
     th = theory()
@@ -98,7 +102,7 @@ def main():
     cases += [(int(h), args.resolution_rate) for h in args.resolution_heights.split(",")]
     rows = []
     for h, r in dict.fromkeys(cases):
-        s = run_case(h, r, args.device, out, args.elastic)
+        s = run_case(h, r, args.device, out, args.elastic, tuple(args.sets))
         rows.append((h, r, s))
         print(f"done: {h} points through the height, {r:g}x speed", flush=True)
     print(f"\nbeam theory: P(sigma_t) = {th['P_sigma_t_N']:.1f} N, P(sigma_f) = {th['P_sigma_f_N']:.1f} N, "

@@ -49,7 +49,7 @@ def literal_bound_J_m3(config) -> float:
     compressive path: 9 K [s_Y^2/2 + s_Y (|s_c| - s_Y)] (each bond's work, summed over a bulk
     point's family as the elastic energy density is) [J/m^3]."""
     m = config.material
-    s_y, (_, sc) = m.yield_stretch, m.critical_stretch(config.body.shape[2] * config.body.dx)
+    s_y, (_, sc) = m.yield_stretch, config.critical_stretch()
     return 9.0 * m.bulk_modulus_Pa * (0.5 * s_y**2 + s_y * (abs(sc) - s_y))
 
 

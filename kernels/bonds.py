@@ -35,7 +35,7 @@ UNROLL = 2
 @functools.cache
 def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, breaks_in_compression: bool,
                       protected_points: bool, deterministic: bool = False, unroll: int = UNROLL,
-                      capped: bool = False):
+                      capped: bool = False, corrected: bool = False):
     vec3 = vec3_of(scalar)
     in_stretch = plastic and damage  # broken bonds marked in the plastic stretch, no flag array
     capped = capped and damage  # broken bonds still push in compression (material.broken_bond_compression)
@@ -54,6 +54,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         alive: wp.array(dtype=wp.uint8),
         plastic_stretch: wp.array(dtype=scalar),
         unbreakable: wp.array(dtype=wp.uint8),
+        bond_factor: wp.array(dtype=scalar),
         c0: scalar,
         inv_delta2: scalar,
         volume: scalar,
@@ -152,6 +153,8 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                         c = c0
                         if wp.static(parabolic):
                             c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
+                        if wp.static(corrected):
+                            c = c * bond_factor[b]  # surface correction (kernels/surface.py)
                         if r > scalar(0.0):
                             f += (c * elastic * volume / r) * y
             k += unroll * lanes
@@ -180,9 +183,10 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -
         eval_pair_forces(m, state, plan)
         return
     kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
-                               m.unbreakable is not None, plan.deterministic, capped=m.broken_bonds_push)
+                               m.unbreakable is not None, plan.deterministic, capped=m.broken_bonds_push,
+                               corrected=m.bond_factor is not None)
     inputs = [m.x0, state.u, m.bond_partner, *m.strides, m.bond_count, state.bond_alive, state.plastic_stretch,
-              m.unbreakable, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield,
+              m.unbreakable, m.bond_factor, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield,
               m.s_cap]
     outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]
     bounds = plan.partition_bounds
@@ -200,10 +204,10 @@ def eval_pair_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -
     of each phase run on the CPU threads at once, the phases one after the other."""
     m, pairs = model, plan.pair_plan
     kernel = pair_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
-                               m.unbreakable is not None, m.broken_bonds_push)
+                               m.unbreakable is not None, m.broken_bonds_push, m.bond_factor is not None)
     state.acc.zero_()  # both ends of a bond add into it
     inputs = [m.x0, state.u, m.bond_partner, m.strides[1], m.bond_count, pairs.reverse, pairs.first_upper,
-              state.bond_alive, state.plastic_stretch, m.unbreakable, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3,
+              state.bond_alive, state.plastic_stretch, m.unbreakable, m.bond_factor, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3,
               m.s0, m.sc, m.s_yield, m.s_cap]
     outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]
 

@@ -14,7 +14,7 @@ from .types import BROKEN_BELOW, ModelArrays, StateArrays, vec3_of
 
 
 @functools.cache
-def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool):
+def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool, corrected: bool = False):
     """(point_energy, accumulate): W_i into an array; and, at a step n that is a multiple of
     `every`, for the points first_point, first_point + 1, ... of one range, sum_i W_i V (from
     u(n)) and sum_i 1/2 m |v_i|^2 (v(n - 1/2)) added into sums[2 slot], sums[2 slot + 1] (other
@@ -34,6 +34,7 @@ def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool):
         bond_count: wp.array(dtype=wp.int32),
         alive: wp.array(dtype=wp.uint8),
         plastic_stretch: wp.array(dtype=scalar),
+        bond_factor: wp.array(dtype=scalar),
         c0: wp.float64,
         inv_delta2: wp.float64,
         volume: wp.float64,
@@ -57,6 +58,8 @@ def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool):
             c = c0
             if wp.static(parabolic):
                 c = c0 * (wp.float64(1.0) - r0 * r0 * inv_delta2)
+            if wp.static(corrected):
+                c = c * wp.float64(bond_factor[b])
             total += wp.float64(0.5) * c * s * s * r0 * volume
         return wp.float64(0.5) * total
 
@@ -70,6 +73,7 @@ def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool):
         bond_count: wp.array(dtype=wp.int32),
         alive: wp.array(dtype=wp.uint8),
         plastic_stretch: wp.array(dtype=scalar),
+        bond_factor: wp.array(dtype=scalar),
         c0: wp.float64,
         inv_delta2: wp.float64,
         volume: wp.float64,
@@ -77,7 +81,7 @@ def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool):
     ):
         i = wp.tid()
         strain_energy_density[i] = density(i, x0, u, partner, slot_stride, point_stride, bond_count, alive,
-                                           plastic_stretch, c0, inv_delta2, volume)
+                                           plastic_stretch, bond_factor, c0, inv_delta2, volume)
 
     @wp.kernel(module="unique", enable_backward=False)
     def accumulate(
@@ -92,6 +96,7 @@ def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool):
         bond_count: wp.array(dtype=wp.int32),
         alive: wp.array(dtype=wp.uint8),
         plastic_stretch: wp.array(dtype=scalar),
+        bond_factor: wp.array(dtype=scalar),
         c0: wp.float64,
         inv_delta2: wp.float64,
         volume: wp.float64,
@@ -103,8 +108,8 @@ def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool):
         i = wp.tid() + first_point
         if step[0] % every != 0:
             return
-        w = density(i, x0, u, partner, slot_stride, point_stride, bond_count, alive, plastic_stretch, c0,
-                    inv_delta2, volume)
+        w = density(i, x0, u, partner, slot_stride, point_stride, bond_count, alive, plastic_stretch, bond_factor,
+                    c0, inv_delta2, volume)
         vi = wp.vec3d(v[i])
         wp.atomic_add(sums, 2 * slot, w * volume)
         wp.atomic_add(sums, 2 * slot + 1, half_mass * wp.dot(vi, vi))
@@ -135,9 +140,9 @@ def store_energy_row(step: wp.array(dtype=wp.int32), every: wp.int32, first_colu
 def strain_energy_density(model: ModelArrays, state: StateArrays, out: wp.array) -> None:
     """out[i] <- W_i [J/m^3]."""
     m = model
-    wp.launch(energy_kernels(m.scalar, m.parabolic, m.plastic, m.damage)[0], dim=m.n_points,
+    wp.launch(energy_kernels(m.scalar, m.parabolic, m.plastic, m.damage, m.bond_factor is not None)[0], dim=m.n_points,
               inputs=[m.x0, state.u, m.bond_partner, *m.strides, m.bond_count, state.bond_alive, state.plastic_stretch,
-                      float(m.c0), float(m.inv_delta2), float(m.volume_m3)],
+                      m.bond_factor, float(m.c0), float(m.inv_delta2), float(m.volume_m3)],
               outputs=[out], device=m.device)
 
 
@@ -175,10 +180,10 @@ def record_energies(model: ModelArrays, state: StateArrays, plan: LaunchPlan, ev
     series ring, at a step n that is a multiple of `every` (graph-safe: the step is read on the
     device). `sums`: float64 scratch, two per range of `energy_ranges`, zero on entry."""
     m = model
-    _, accumulate = energy_kernels(m.scalar, m.parabolic, m.plastic, m.damage)
+    _, accumulate = energy_kernels(m.scalar, m.parabolic, m.plastic, m.damage, m.bond_factor is not None)
     bounds = energy_ranges(plan, m.n_points)
     inputs = [state.step, int(every), m.x0, state.u, state.v, m.bond_partner, *m.strides, m.bond_count,
-              state.bond_alive, state.plastic_stretch, float(m.c0), float(m.inv_delta2), float(m.volume_m3),
+              state.bond_alive, state.plastic_stretch, m.bond_factor, float(m.c0), float(m.inv_delta2), float(m.volume_m3),
               0.5 * float(m.point_mass_kg)]
 
     def launch(part):

@@ -43,7 +43,7 @@ class PairPlan:
 
 @functools.cache
 def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, breaks_in_compression: bool,
-                      protected_points: bool, capped: bool = False):
+                      protected_points: bool, capped: bool = False, corrected: bool = False):
     vec3 = vec3_of(scalar)
     in_stretch = plastic and damage
     capped = capped and damage
@@ -60,6 +60,7 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         alive: wp.array(dtype=wp.uint8),
         plastic_stretch: wp.array(dtype=scalar),
         unbreakable: wp.array(dtype=wp.uint8),
+        bond_factor: wp.array(dtype=scalar),
         c0: scalar,
         inv_delta2: scalar,
         volume: scalar,
@@ -108,6 +109,8 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                     c = c0
                     if wp.static(parabolic):
                         c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
+                    if wp.static(corrected):
+                        c = c * bond_factor[b]
                     push = wp.max(wp.min(s, scalar(0.0)), -s_cap)
                     if r > scalar(0.0):
                         fb = (c * push * volume / r) * y
@@ -143,6 +146,8 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
             c = c0
             if wp.static(parabolic):
                 c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
+            if wp.static(corrected):
+                c = c * bond_factor[b]  # the same factor in both slots (kernels/surface.py)
             if r > scalar(0.0):
                 fb = (c * elastic * volume / r) * y
                 f += fb

@@ -37,6 +37,8 @@ def stiffness_kernels(scalar):
         slot_stride: wp.int32,
         point_stride: wp.int32,
         bond_count: wp.array(dtype=wp.int32),
+        corrected: wp.int32,
+        bond_factor: wp.array(dtype=scalar),
         c0: wp.float64,
         inv_delta2: wp.float64,
         parabolic: wp.int32,
@@ -47,9 +49,13 @@ def stiffness_kernels(scalar):
         i = wp.tid()
         total = wp.float64(0.0)
         for k in range(bond_count[i]):
-            j = partner[k * slot_stride + i * point_stride]
+            b = k * slot_stride + i * point_stride
+            j = partner[b]
             r0 = wp.length(wp.vec3d(x0[j] - x0[i]))
-            total += micromodulus(c0, r0, inv_delta2, parabolic) / r0 * volume
+            c = micromodulus(c0, r0, inv_delta2, parabolic)
+            if corrected != 0:
+                c = c * wp.float64(bond_factor[b])
+            total += c / r0 * volume
         dt_out[i] = wp.sqrt(wp.float64(2.0) * density / total) if total > wp.float64(0.0) else wp.float64(1.0e30)
 
     @wp.kernel(module="unique", enable_backward=False)
@@ -60,6 +66,8 @@ def stiffness_kernels(scalar):
         point_stride: wp.int32,
         bond_count: wp.array(dtype=wp.int32),
         held: wp.array(dtype=wp.int32),
+        corrected: wp.int32,
+        bond_factor: wp.array(dtype=scalar),
         c0: wp.float64,
         inv_delta2: wp.float64,
         parabolic: wp.int32,
@@ -75,7 +83,8 @@ def stiffness_kernels(scalar):
         if held[i] == 0:
             wi = w[i]
             for k in range(bond_count[i]):
-                j = partner[k * slot_stride + i * point_stride]
+                b = k * slot_stride + i * point_stride
+                j = partner[b]
                 xi = wp.vec3d(x0[j] - x0[i])
                 r0 = wp.length(xi)
                 e = xi / r0
@@ -83,6 +92,8 @@ def stiffness_kernels(scalar):
                 if held[j] != 0:
                     wj = wp.vec3d(0.0)
                 C = micromodulus(c0, r0, inv_delta2, parabolic) / r0
+                if corrected != 0:
+                    C = C * wp.float64(bond_factor[b])
                 if r0 <= contact_reach:
                     C = wp.max(C, contact_C)
                 acc += (C * volume * wp.dot(e, wi - wj)) * e
@@ -119,7 +130,7 @@ def shift_basis(z: wp.array(dtype=wp.vec3d), inv_beta: wp.float64, q: wp.array(d
 
 
 def _common(model: ModelArrays) -> list:
-    return [float(model.c0), float(model.inv_delta2), int(model.parabolic), float(model.volume_m3)]
+    return [int(model.bond_factor is not None), model.bond_factor, float(model.c0), float(model.inv_delta2), int(model.parabolic), float(model.volume_m3)]
 
 
 def eq20_time_steps(model: ModelArrays, out: wp.array) -> None:

@@ -77,6 +77,7 @@ class ModelArrays(Protocol):
     s_yield: float
     s_cap: float
     unbreakable: wp.array | None
+    bond_factor: wp.array | None  # per bond slot, the surface correction's factor on c; None when off
     bc_index: wp.array | None
     bc_velocity: wp.array | None
     bc_mask: wp.array | None

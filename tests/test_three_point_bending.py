@@ -41,7 +41,7 @@ def test_tensile_strength_from_eq21_22():
     h = cfg.body.shape[2] * cfg.body.dx
     sigma_t = cfg.material.tensile_strength_from_flexural(h)
     assert round(sigma_t / 1e6, 2) == 2.31  # the paper's 2.31 MPa
-    s0, sc = cfg.material.critical_stretch(h)
+    s0, sc = cfg.critical_stretch()
     assert s0 == pytest.approx(sigma_t / E) and sc == pytest.approx(-4 * s0)
 
 

@@ -49,14 +49,16 @@ def bytes_per_step(model: Model, lanes: int) -> float:
     """DRAM traffic of one step from the layout, assuming neighbour gathers hit the caches.
 
     Bond force kernel: per directed bond slot the partner index (4 B), the plastic stretch (read,
-    sizeof scalar; it also marks broken bonds) or, without plasticity, a 1 B broken flag; per
+    sizeof scalar; it also marks broken bonds) or, without plasticity, a 1 B broken flag, and the
+    surface correction's factor (sizeof scalar) where it is on; per
     point x0 and u read, acc written (one partial sum per lane), the count. Integration: u, v and
     the partial sums read, u, v written. Contact and the oscillator touch the points once
     more (u read, written where relocated: counted as one read of u).
     """
     s = np.dtype(np.float32 if model.scalar is wp.float32 else np.float64).itemsize
     flag = 1 if model.damage and not model.broken_in_stretch else 0
-    bonds = model.n_bonds * (4 + flag + (s if model.plastic else 0))
+    factor = s if model.bond_factor is not None else 0  # the surface correction's factor, streamed per bond
+    bonds = model.n_bonds * (4 + flag + factor + (s if model.plastic else 0))
     lanes_acc = 3 * s * lanes  # one partial acceleration per lane, written then read
     points = model.n_points * (6 * s + lanes_acc + 4 + 12 * s + lanes_acc + (3 * s if model.cylinders.count else 0))
     return float(bonds + points)

@@ -48,7 +48,7 @@ def numpy_baseline(config: Scenario, min_time_s: float = 1.0) -> dict:
     xi = (x0[j] - x0[i]).astype(f32)
     r0 = np.linalg.norm(xi, axis=1).astype(f32)
     c = (micromodulus_scale(config) * (1.0 - r0**2 / delta**2)).astype(f32)
-    s0, sc = mat.critical_stretch(body.shape[2] * body.dx)
+    s0, sc = config.critical_stretch()
     if mat.compressive_failure != "total_stretch":
         sc = -np.inf
     sy = mat.yield_stretch
@@ -117,7 +117,7 @@ def lammps_baseline(config: Scenario, bonds: int, min_time_s: float = 1.0, threa
     dx = body.dx
     delta = body.horizon_ratio * dx * (1 + 1e-6)
     c = 18.0 * mat.bulk_modulus_Pa / (np.pi * (body.horizon_ratio * dx) ** 4)
-    s0, _ = mat.critical_stretch(nz * dx)
+    s0, _ = config.critical_stretch()
     lmp = lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite", "-sf", "omp", "-pk", "omp", str(threads)])
     half = [0.5 * PRECOMPRESSION * n * dx for n in (nx, ny, nz)]
     lmp.commands_string(f"""

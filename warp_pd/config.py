@@ -17,6 +17,10 @@ from .schema import (all_positive, in_range, non_negative, nonzero_vector, parse
 
 Vec3 = tuple[float, float, float]
 FACES = ("x-", "x+", "y-", "y+", "z-", "z+")
+# G_0 = kappa K delta s_0^2: the work to break every bond across a unit crack face,
+# G_0 = (pi s_0^2 / 2) int_0^delta c(xi) xi^4 dxi (Silling & Askari 2005), with c = 18 K/(pi delta^4)
+# (constant, kappa = 9/5) or c = 54 K/(pi delta^4) (1 - xi^2/delta^2) (parabolic, kappa = 54/35).
+FRACTURE_ENERGY_FACTOR = {"constant": 9.0 / 5.0, "parabolic": 54.0 / 35.0}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -46,6 +50,14 @@ class Material:
         "follows from Jin et al.'s mean strength criterion, sigma_t = sigma_f (1 - D/h), "
         "D = h/2 (sigma_f - sigma_y)/sigma_f (Eq 21-22), with sigma_y = yield_strength_Pa",
         None, check=positive)
+    failure_criterion: str = spec(
+        "what sets the critical stretch s_0: 'strength', the tensile, flexural or compressive strength "
+        "(Eq 10, 21-22; the paper); 'fracture_energy', fracture_energy_J_m2 and the horizon (the strengths "
+        "then set only the yield)", "strength", choices=("strength", "fracture_energy"))
+    fracture_energy_J_m2: float | None = spec(
+        "critical energy release rate G_0 [J/m^2]: s_0 from G_0 and the horizon, the same for every lattice "
+        "spacing (Silling & Askari 2005): s_0 = sqrt(5 G_0 / (9 K delta)) for the constant micromodulus, "
+        "sqrt(35 G_0 / (54 K delta)) for the parabolic one; s_c = -strength_ratio*s_0", None, check=positive)
     strength_ratio: float = spec("compressive over tensile critical stretch |s_c|/s_0 [-]", 4.0,
                                  check=positive)
     compressive_failure: str = spec(
@@ -70,6 +82,11 @@ class Material:
                  if getattr(self, k) is not None]
         if len(given) > 1:
             raise ConfigError(f"{path}.{given[1]}", f"give only one of {', '.join(given)}")
+        if self.failure_criterion == "fracture_energy" and self.fracture_energy_J_m2 is None:
+            raise ConfigError(f"{path}.fracture_energy_J_m2", "is needed with failure_criterion = 'fracture_energy'")
+        if self.failure_criterion == "strength" and self.fracture_energy_J_m2 is not None:
+            raise ConfigError(f"{path}.failure_criterion",
+                              "set it to 'fracture_energy' to use fracture_energy_J_m2 (the strengths give s_0 now)")
         if self.flexural_strength_Pa is not None and self.yield_strength_Pa is None:
             raise ConfigError(f"{path}.yield_strength_Pa", "is needed with flexural_strength_Pa (Eq 22)")
 
@@ -80,6 +97,8 @@ class Material:
 
     @property
     def damage(self) -> bool:
+        if self.failure_criterion == "fracture_energy":
+            return True
         return any(x is not None for x in (self.compressive_strength_Pa, self.tensile_strength_Pa,
                                            self.flexural_strength_Pa))
 
@@ -93,10 +112,14 @@ class Material:
     def plastic(self) -> bool:
         return self.yield_strength_Pa is not None
 
-    def critical_stretch(self, height_m: float) -> tuple[float, float]:
-        """(s_0 > 0, s_c = -strength_ratio s_0 < 0) [-] for a body of height h [m]; (inf, -inf) for a
-        material without strengths. Whether bonds break at s_c is `compressive_failure`."""
-        if self.flexural_strength_Pa is not None:
+    def critical_stretch(self, height_m: float, horizon_m: float, micromodulus: str) -> tuple[float, float]:
+        """(s_0 > 0, s_c = -strength_ratio s_0 < 0) [-] for a body of height h [m] and horizon delta
+        [m] with the given micromodulus profile; (inf, -inf) for a material without strengths.
+        Whether bonds break at s_c is `compressive_failure`."""
+        if self.failure_criterion == "fracture_energy":
+            s0 = math.sqrt(self.fracture_energy_J_m2 / (FRACTURE_ENERGY_FACTOR[micromodulus] * self.bulk_modulus_Pa
+                                                        * horizon_m))
+        elif self.flexural_strength_Pa is not None:
             s0 = self.tensile_strength_from_flexural(height_m) / self.youngs_modulus_Pa
         elif self.tensile_strength_Pa is not None:
             s0 = self.tensile_strength_Pa / self.youngs_modulus_Pa
@@ -125,6 +148,11 @@ class Body:
     horizon_ratio: float = spec("horizon over spacing m = delta/dx [-]", 3.0, check=in_range(1.0, 20.0))
     micromodulus: str = spec("micromodulus profile: 'parabolic' (Eq 4) or 'constant' (Eq 3)",
                              "parabolic", choices=("parabolic", "constant"))
+    surface_correction: str = spec(
+        "stiffen the bonds near free surfaces, which have fewer bonds than a bulk point: 'none' (the "
+        "paper), 'volume' (each bond by a bulk point's family volume over the mean of its ends'), "
+        "'energy' (Le & Bobaru: per point and axis the bulk strain energy density over the point's, "
+        "combined per bond direction)", "none", choices=("none", "volume", "energy"))
 
     def validate(self, path):
         given = [x is not None for x in (self.size_m, self.points, self.spacing_m)]
@@ -347,6 +375,11 @@ class Scenario:
             raise ConfigError("cylinders", "at most one cylinder may carry an sdof oscillator")
         if self.time.dt_s > self.time.duration_s:
             raise ConfigError("time.dt_s", "is longer than time.duration_s")
+
+    def critical_stretch(self) -> tuple[float, float]:
+        """(s_0, s_c) [-] of the body's material at the body's height, horizon and micromodulus."""
+        b = self.body
+        return self.material.critical_stretch(b.shape[2] * b.dx, b.horizon_ratio * b.dx, b.micromodulus)
 
     @property
     def structure_name(self) -> str | None:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import warp as wp
@@ -17,6 +17,7 @@ from .geometry import boundary_sets, lattice_points, start_center, unit
 from .errors import WarpPdError
 from .kernels.neighbors import build_bond_list
 from .kernels.types import SCALARS, vec3_of
+from .surface import bond_factors
 
 # Bonds join points with |xi| <= delta (1 + BOND_TOLERANCE): lattice distances that equal the
 # horizon in exact arithmetic stay bonds whatever the rounding.
@@ -111,6 +112,7 @@ class Model:
     bc_mask: wp.array | None  # per boundary set: 1 for each prescribed velocity component, else 0
     held_host: np.ndarray  # bool per point, in a boundary set
     unbreakable: wp.array | None  # uint8 per point: 1 where bonds may not break (no-failure zones)
+    bond_factor: wp.array | None  # per bond slot, the surface correction's factor on c (None: off)
     cylinders: Cylinders
     probe_names: list[str]
     probe_index: wp.array  # int32 per probe: the watched point
@@ -229,7 +231,7 @@ def build_model(config: Scenario, device: str, timings: dict | None = None) -> M
     else:
         bc_index = bc_velocity = bc_mask = None
 
-    s0, sc = mat.critical_stretch(body.shape[2] * dx)
+    s0, sc = config.critical_stretch()
     breaks_in_compression = mat.damage and mat.compressive_failure == "total_stretch"
     cylinders = _cylinders(config, points, device)
     probe_names = list(config.probes)
@@ -237,7 +239,7 @@ def build_model(config: Scenario, device: str, timings: dict | None = None) -> M
     probe_dir = np.asarray([unit(p.direction) for p in config.probes.values()]).reshape(-1, 3)
     volume = dx**3
     x0_np = points.astype(np.float32 if scalar is wp.float32 else np.float64)
-    return Model(
+    model = Model(
         device=str(wp.get_device(device)), body_name=body.name, scalar=scalar, n_points=n, dx_m=dx,
         horizon_m=delta, volume_m3=volume, density_kg_m3=mat.density_kg_m3,
         point_mass_kg=mat.density_kg_m3 * volume,
@@ -251,8 +253,10 @@ def build_model(config: Scenario, device: str, timings: dict | None = None) -> M
         s_cap=min(mat.yield_stretch, -sc if breaks_in_compression else math.inf, 1e30),
         short_range=short_range_of(config),
         bc_index=bc_index, bc_velocity=bc_velocity, bc_mask=bc_mask, held_host=held,
-        unbreakable=_no_failure_zones(config, points, cylinders, device),
+        unbreakable=_no_failure_zones(config, points, cylinders, device), bond_factor=None,
         cylinders=cylinders, probe_names=probe_names,
         probe_index=wp.array(np.asarray(probe_idx, dtype=np.int32), dtype=wp.int32, device=device),
         probe_direction=wp.array(probe_dir, dtype=wp.vec3d, device=device),
     )
+    # The factors are computed on the device from the bonds just built.
+    return replace(model, bond_factor=bond_factors(body.surface_correction, model, BOND_TOLERANCE))
