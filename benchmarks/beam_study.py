@@ -21,7 +21,7 @@ from pathlib import Path
 
 import h5py
 
-from warp_pd.accuracy import beam_stiffness_theory
+from warp_pd.accuracy import beam_failure_load_theory, beam_stiffness_theory
 from warp_pd.config import load_scenario
 from warp_pd.failure import failure_summary
 from warp_pd.runner import RunOptions, run_scenario
@@ -56,8 +56,7 @@ def theory():
     inertia = B * H**3 / 12
     config = load_scenario("three_point_bending").config
     k = beam_stiffness_theory(config)
-    sigma_t = config.material.tensile_strength_from_flexural(H)
-    return {"P_sigma_t_N": 2 * sigma_t * B * H**2 / (3 * SPAN), "P_sigma_f_N": 2 * 2.5e6 * B * H**2 / (3 * SPAN),
+    return {"P_sigma_t_N": beam_failure_load_theory(config), "P_sigma_f_N": 2 * 2.5e6 * B * H**2 / (3 * SPAN),
             "k_N_per_m": k, "k_bending_only_N_per_m": 48 * E * inertia / SPAN**3}
 
 

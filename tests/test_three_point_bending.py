@@ -159,3 +159,14 @@ def test_stats_gives_the_beams_pin_load(coarse_elastic_run):
     assert len(row) == 3  # until, F_max, F_mean
     assert float(row[1]) == pytest.approx(coarse_elastic_run["F_max_N"], rel=1e-3)  # printed to 4 digits
     assert float(row[2]) == pytest.approx(coarse_elastic_run["F_mean_N"], rel=1e-3)
+
+
+def test_beam_theory_failure_load():
+    # P = 2 sigma_t b h^2 / (3 L): sigma_t = 2.31 MPa (Eq 21-22 from sigma_f, the paper's value),
+    # b = h = 70 mm, L = 0.6 m between the supports' axes: 880.4 N.
+    from warp_pd.accuracy import beam_failure_load_theory
+
+    cfg = load_scenario("three_point_bending").config
+    sigma_t = cfg.material.tensile_strength_from_flexural(0.07)
+    assert beam_failure_load_theory(cfg) == pytest.approx(2 * sigma_t * 0.07 * 0.07**2 / (3 * 0.6), rel=1e-9)
+    assert beam_failure_load_theory(cfg) == pytest.approx(880.4, abs=0.1)

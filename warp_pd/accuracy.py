@@ -67,6 +67,22 @@ def beam_stiffness_theory(config: Scenario) -> float:
     return 1.0 / (span**3 / (48.0 * E * inertia) + span / (4.0 * (5.0 / 6.0) * (E / 2.5) * b * h))
 
 
+def beam_failure_load_theory(config: Scenario) -> float | None:
+    """The load at which the extreme fibre reaches sigma_t in elastic three-point bending,
+    P = 2 sigma_t b h^2 / (3 L) [N] (sigma_t from tensile_strength_Pa or, by Eq 21-22, from
+    flexural_strength_Pa); None for a material given neither."""
+    body, mat = config.body, config.material
+    b, h = body.shape[1] * body.dx, body.shape[2] * body.dx
+    if mat.tensile_strength_Pa is not None:
+        sigma_t = mat.tensile_strength_Pa
+    elif mat.flexural_strength_Pa is not None:
+        sigma_t = mat.tensile_strength_from_flexural(h)
+    else:
+        return None
+    xs = sorted(c.center_m[0] for n, c in config.cylinders.items() if n != config.failure.cylinder)
+    return 2.0 * sigma_t * b * h**2 / (3.0 * (xs[-1] - xs[0]))
+
+
 def case_metrics(run_dir: Path) -> dict[str, tuple[float | None, float | None]]:
     """{metric: (measured, closed form or None)} of a finished run."""
     run = read_run(run_dir)

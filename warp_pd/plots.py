@@ -80,8 +80,21 @@ def _beam_plots(plt, out: Path, config, data, t, summary: dict) -> list[Path]:
     deflection = beam_deflection(data, config.body.name, fcfg)
     if deflection is None:
         deflection = data[f"{fcfg.cylinder}/displacement"]
+    from .accuracy import beam_failure_load_theory, beam_stiffness_theory
+
     figure, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
     ax.plot(deflection * 1e3, force, lw=0.8, label="warp-pd (smoothed load)")
+    reach = np.array([0.0, float(np.max(deflection)) if len(deflection) else 0.0])
+    k = beam_stiffness_theory(config)
+    ax.plot(reach * 1e3, np.minimum(k * reach, 1.2 * max(float(np.max(force)), 1e-30)), "k--", lw=0.8,
+            label=f"Timoshenko k = {k:.4g} N/m")
+    if summary.get("stiffness_N_per_m") is not None:
+        fit = summary["stiffness_N_per_m"]
+        ax.plot(reach * 1e3, np.minimum(fit * reach, 1.2 * max(float(np.max(force)), 1e-30)), ":", color="tab:blue",
+                lw=0.8, label=f"fitted k = {fit:.4g} N/m ({fit / k:.2f} of theory)")
+    p_theory = beam_failure_load_theory(config)
+    if p_theory is not None:
+        ax.axhline(p_theory, color="k", ls="-.", lw=0.8, label=f"beam theory P(sigma_t) = {p_theory:.4g} N")
     if summary.get("deflection_at_fail_m") is not None:
         ax.plot(summary["deflection_at_fail_m"] * 1e3, summary["P_fail_N"], "rv",
                 label=f"failure: {summary['P_fail_N']:.4g} N")
