@@ -44,3 +44,15 @@ def test_bar_wave_speed_and_stiffness_against_closed_forms(bar_study):
     for name in ("wave_speed_m_s", "stiffness_N_per_m"):
         ratio = fine[f"{name}_error"] / coarse[f"{name}_error"]
         assert 0.4 < ratio < 0.65, name
+
+
+def test_surface_correction_as_a_rung(tmp_path):
+    # The surface correction as a study rung (the coarse bar, 4 x 4 section): the uncorrected
+    # bar's wave speed is 17% low (a surface layer a horizon thick misses bonds); the energy
+    # method gives each surface point the bulk's axis energies, leaving 4% (docs/accuracy.md);
+    # asserted as at most half the uncorrected error, and a faster front than without.
+    rows, _ = run_study("bar", ['body.surface_correction="none","energy"', "body.spacing_m=0.025",
+                                "time.dt_fraction=0.5"], tmp_path, [], "cpu", say=lambda s: None)
+    none, energy = rows
+    assert energy["wave_speed_m_s"] > none["wave_speed_m_s"]
+    assert energy["wave_speed_m_s_error"] < 0.5 * none["wave_speed_m_s_error"]

@@ -150,8 +150,8 @@ def test_lattice_breaks_at_the_fracture_energy(m, tolerance):
 def test_fracture_energy_is_asked_for_by_name():
     from warp_pd.errors import ConfigError
 
-    with pytest.raises(ConfigError, match="failure_criterion"):
-        make_scenario(material={"fracture_energy_J_m2": 12.0})  # the strengths would still set s_0
+    # Given but not asked for (a study's 'strength' rung): the strengths set s_0.
+    assert make_scenario(material={"fracture_energy_J_m2": 12.0}).critical_stretch() == make_scenario().critical_stretch()
     with pytest.raises(ConfigError, match="fracture_energy_J_m2"):
         make_scenario(material={"failure_criterion": "fracture_energy"})
     # The strengths stay for the yield; s_0 no longer depends on them.

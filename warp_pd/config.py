@@ -55,8 +55,8 @@ class Material:
         "(Eq 10, 21-22; the paper); 'fracture_energy', fracture_energy_J_m2 and the horizon (the strengths "
         "then set only the yield)", "strength", choices=("strength", "fracture_energy"))
     fracture_energy_J_m2: float | None = spec(
-        "critical energy release rate G_0 [J/m^2]: s_0 from G_0 and the horizon, the same for every lattice "
-        "spacing (Silling & Askari 2005): s_0 = sqrt(5 G_0 / (9 K delta)) for the constant micromodulus, "
+        "critical energy release rate G_0 [J/m^2], used where failure_criterion = 'fracture_energy': s_0 from "
+        "G_0 and the horizon, the same for every lattice spacing (Silling & Askari 2005): s_0 = sqrt(5 G_0 / (9 K delta)) for the constant micromodulus, "
         "sqrt(35 G_0 / (54 K delta)) for the parabolic one; s_c = -strength_ratio*s_0", None, check=positive)
     strength_ratio: float = spec("compressive over tensile critical stretch |s_c|/s_0 [-]", 4.0,
                                  check=positive)
@@ -84,9 +84,6 @@ class Material:
             raise ConfigError(f"{path}.{given[1]}", f"give only one of {', '.join(given)}")
         if self.failure_criterion == "fracture_energy" and self.fracture_energy_J_m2 is None:
             raise ConfigError(f"{path}.fracture_energy_J_m2", "is needed with failure_criterion = 'fracture_energy'")
-        if self.failure_criterion == "strength" and self.fracture_energy_J_m2 is not None:
-            raise ConfigError(f"{path}.failure_criterion",
-                              "set it to 'fracture_energy' to use fracture_energy_J_m2 (the strengths give s_0 now)")
         if self.flexural_strength_Pa is not None and self.yield_strength_Pa is None:
             raise ConfigError(f"{path}.yield_strength_Pa", "is needed with flexural_strength_Pa (Eq 22)")
 
