@@ -84,14 +84,18 @@ def _beam_plots(plt, out: Path, config, data, t, summary: dict) -> list[Path]:
 
     figure, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
     ax.plot(deflection * 1e3, force, lw=0.8, label="warp-pd (smoothed load)")
-    reach = np.array([0.0, float(np.max(deflection)) if len(deflection) else 0.0])
+    top = 1.2 * max(float(np.max(force)), 1e-30) if len(force) else 1.0
+    far = float(np.max(deflection)) if len(deflection) else 0.0
+
+    def line(slope, *style, **kw):  # load = slope x deflection, up to the plot's top
+        end = min(far, top / slope) if slope > 0 else far
+        ax.plot([0.0, end * 1e3], [0.0, slope * end], *style, lw=0.8, **kw)
+
     k = beam_stiffness_theory(config)
-    ax.plot(reach * 1e3, np.minimum(k * reach, 1.2 * max(float(np.max(force)), 1e-30)), "k--", lw=0.8,
-            label=f"Timoshenko k = {k:.4g} N/m")
+    line(k, "k--", label=f"Timoshenko k = {k:.4g} N/m")
     if summary.get("stiffness_N_per_m") is not None:
         fit = summary["stiffness_N_per_m"]
-        ax.plot(reach * 1e3, np.minimum(fit * reach, 1.2 * max(float(np.max(force)), 1e-30)), ":", color="tab:blue",
-                lw=0.8, label=f"fitted k = {fit:.4g} N/m ({fit / k:.2f} of theory)")
+        line(fit, "--", color="tab:green", label=f"fitted k = {fit:.4g} N/m ({fit / k:.2f} of theory)")
     p_theory = beam_failure_load_theory(config)
     if p_theory is not None:
         ax.axhline(p_theory, color="k", ls="-.", lw=0.8, label=f"beam theory P(sigma_t) = {p_theory:.4g} N")
