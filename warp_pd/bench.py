@@ -93,17 +93,6 @@ def _precompress(model: Model, state: State) -> None:
     state.u.assign(u.astype(np.float32 if model.scalar is wp.float32 else np.float64))
 
 
-def _timed(stepper: Stepper, device: str, unit: int, min_s: float) -> tuple[int, float]:
-    steps, t0 = 0, time.perf_counter()
-    while True:
-        stepper.run(unit)
-        wp.synchronize_device(device)
-        steps += unit
-        wall = time.perf_counter() - t0
-        if wall >= min_s:
-            return steps, wall
-
-
 def bench_case(case: str, config: Scenario, device: str, min_time_s: float = 1.0,
                bandwidth: float | None = None) -> dict:
     t0 = time.perf_counter()
@@ -125,7 +114,7 @@ def _bench_model(case: str, config: Scenario, device: str, model: Model, solver:
     stepper.run(stepper.block)  # compiles the kernels and captures the graph
     wp.synchronize_device(device)
     warmup_s = time.perf_counter() - t0
-    steps, wall = _timed(stepper, device, stepper.block, min_time_s)
+    steps, wall = stepper.timed(stepper.block, min_time_s)
     step_s = wall / steps
     bond_b, all_b = stored_bytes(model, state)
     dev = wp.get_device(device)

@@ -4,7 +4,6 @@ stepper) and the summary (summary.json) at its end."""
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import warp as wp
@@ -33,17 +32,10 @@ def estimate_step_time(stepper: Stepper, budget_s: float = 0.5) -> float:
     """
     state, device = stepper.state, stepper.solver.model.device
     saved = state.clone()
-    stepper.run(stepper.block if stepper.use_graph else 1)
-    wp.synchronize_device(device)
     unit = stepper.block if stepper.use_graph else 1
-    taken, t0 = 0, time.perf_counter()
-    while True:
-        stepper.run(unit)
-        wp.synchronize_device(device)
-        taken += unit
-        elapsed = time.perf_counter() - t0
-        if elapsed > budget_s or taken >= 20 * unit:
-            break
+    stepper.run(unit)
+    wp.synchronize_device(device)
+    taken, elapsed = stepper.timed(unit, budget_s, 20 * unit)
     state.assign(saved)
     wp.synchronize_device(device)
     return elapsed / taken

@@ -4,6 +4,7 @@ is not involved between outputs."""
 
 from __future__ import annotations
 
+import time
 from typing import Protocol, Sequence
 
 import warp as wp
@@ -93,6 +94,19 @@ class Stepper:
             for _ in range(self.block):
                 self.solver.step(self.state, self.dt_s)
         self.graph = capture.graph
+
+    def timed(self, unit: int, min_s: float, max_steps: int | None = None) -> tuple[int, float]:
+        """Run blocks of `unit` steps, the device synchronised after each, until min_s wall
+        seconds have passed or max_steps were taken: (steps, wall seconds)."""
+        device = self.solver.model.device
+        steps, t0 = 0, time.perf_counter()
+        while True:
+            self.run(unit)
+            wp.synchronize_device(device)
+            steps += unit
+            wall = time.perf_counter() - t0
+            if wall >= min_s or (max_steps is not None and steps >= max_steps):
+                return steps, wall
 
     def run(self, n_steps: int) -> None:
         """Take n_steps steps (whole blocks through the graph, the rest one by one)."""
