@@ -100,14 +100,18 @@ def markdown(records: list[dict]) -> str:
             "vel. coeff.", "unloaded rows", "load freq. [Hz]", "F_max / F_G(1.8, 2.8 MPa)",
             "dissipated [kJ/m^3]", "wall [s]"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    def cell(value, spec, scale=1.0):  # "-" where a run too short to touch the ice has no value
+        return "-" if value is None else format(value * scale, spec)
+
     for r in records:
         iso = list(r["iso19906_load_N"].values())
         lines.append("| " + " | ".join([
             r["reading"], f"{r['dt_s']:.3g}", f"{r['F_max_N'] / 1e3:.4g}", f"{r['F_mean_N'] / 1e3:.4g}",
             f"{r['u_max_m'] * 1e3:.3g}", f"{r['u_mean_m'] * 1e3:.3g}", f"{r['a_max_m_s2']:.3g}",
-            f"{r['velocity_coefficient']:.3g}", f"{r['unloaded_share']:.0%}", f"{r['dominant_load_frequency_Hz']:.3g}",
+            f"{r['velocity_coefficient']:.3g}", cell(r.get("unloaded_share"), ".0%"),
+            cell(r.get("dominant_load_frequency_Hz"), ".3g"),
             " / ".join(f"{r['F_max_N'] / f:.3f}" for f in iso),
-            f"{r['dissipated_per_swept_volume_J_m3'] / 1e3:.4g}", f"{r['wall_s']:.2f}"]) + " |")
+            cell(r.get("dissipated_per_swept_volume_J_m3"), ".4g", 1e-3), f"{r['wall_s']:.2f}"]) + " |")
     return "\n".join(lines)
 
 
