@@ -23,6 +23,7 @@ import functools
 
 import warp as wp
 
+from .stiffness import micromodulus
 from .types import ModelArrays, vec3_of
 
 
@@ -40,21 +41,16 @@ def surface_kernels(scalar):
         c0: wp.float64,
         inv_delta2: wp.float64,
         parabolic: wp.int32,
-        factor: wp.array(dtype=scalar),
         out: wp.array(dtype=wp.vec3d),
     ):
         i = wp.tid()
         total = wp.vec3d()
         for k in range(bond_count[i]):
-            b = k * slot_stride + i * point_stride
-            j = partner[b]
+            j = partner[k * slot_stride + i * point_stride]
             xi = wp.vec3d(x0[j] - x0[i])
             r0 = wp.length(xi)
-            c = c0 * wp.float64(factor[b])
-            if parabolic != 0:
-                c = c * (wp.float64(1.0) - r0 * r0 * inv_delta2)
             sq = wp.cw_mul(xi, xi)
-            total += (c / (r0 * r0 * r0)) * wp.cw_mul(sq, sq)
+            total += (micromodulus(c0, r0, inv_delta2, parabolic) / (r0 * r0 * r0)) * wp.cw_mul(sq, sq)
         out[i] = total
 
     @wp.kernel(module="unique", enable_backward=False)
@@ -100,14 +96,13 @@ def surface_kernels(scalar):
     return axis_sums, energy_factors, volume_factors
 
 
-def axis_energy_sums(model: ModelArrays, parabolic: bool, factor: wp.array, out: wp.array) -> None:
-    """out[i] <- (S_x, S_y, S_z) of point i [N/m^5] (without V, common to all), each bond's c
-    times factor[slot]."""
+def axis_energy_sums(model: ModelArrays, out: wp.array) -> None:
+    """out[i] <- (S_x, S_y, S_z) of point i [N/m^5] (without V, common to all)."""
     m = model
     axis_sums, _, _ = surface_kernels(m.scalar)
     wp.launch(axis_sums, dim=m.n_points,
               inputs=[m.x0, m.bond_partner, *m.strides, m.bond_count, float(m.c0), float(m.inv_delta2),
-                      int(parabolic), factor], outputs=[out], device=m.device)
+                      int(m.parabolic)], outputs=[out], device=m.device)
 
 
 def energy_bond_factors(model: ModelArrays, axis_factor: wp.array, factor: wp.array) -> None:

@@ -221,12 +221,15 @@ class EnergySeries:
     def __init__(self):
         self._sums = None
 
+    def prepare(self, model, plan) -> None:
+        # Scratch for the sums, two per range of points; allocated here, not in the step, which
+        # a CUDA graph captures.
+        self._sums = wp.zeros(2 * (len(energy_ranges(plan, model.n_points)) - 1), dtype=wp.float64,
+                              device=model.device)
+
     def units(self, body: str) -> dict[str, tuple[str, str]]:
         return {f"{body}/strain_energy": ("J", "elastic strain energy of the body, sum of W_i V"),
                 f"{body}/kinetic_energy": ("J", "kinetic energy of the body at the previous half step")}
 
     def record(self, model, state, plan, every: int, first_column: int) -> None:
-        if self._sums is None:
-            self._sums = wp.zeros(2 * (len(energy_ranges(plan, model.n_points)) - 1), dtype=wp.float64,
-                                  device=model.device)
         record_energies(model, state, plan, every, first_column, self._sums)

@@ -5,6 +5,7 @@ is not involved between outputs."""
 from __future__ import annotations
 
 import time
+import weakref
 from typing import Protocol, Sequence
 
 import warp as wp
@@ -27,6 +28,9 @@ class DeviceColumns(Protocol):
     def units(self, body: str) -> dict[str, tuple[str, str]]:
         """dataset path -> (unit, description), one per column, in column order."""
 
+    def prepare(self, model: Model, plan: LaunchPlan) -> None:
+        """Allocate what `record` needs (once, before any step is captured)."""
+
     def record(self, model: Model, state: State, plan: LaunchPlan, every: int, first_column: int) -> None:
         """Launch whatever writes this output's columns of row n at a step n that is a multiple
         of `every` (the step counter is on the device; the launch must be graph-safe)."""
@@ -43,8 +47,11 @@ class Solver:
                  device_columns: Sequence[DeviceColumns] = ()):
         self.model = model
         self.plan: LaunchPlan = plan_launches(model, numerics or Numerics())
+        weakref.finalize(self, self.plan.close)  # the pool goes with the solver even without close()
         self.record_every = record_every
         self.device_columns = list(device_columns)
+        for output in self.device_columns:
+            output.prepare(model, self.plan)
         widths = [len(c.units(model.body_name)) for c in self.device_columns]
         self.rows = RowLayout(model.cylinders.count, len(model.probe_names), sum(widths))
         self._first_columns = [self.rows.first_extra + sum(widths[:k]) for k in range(len(widths))]

@@ -38,7 +38,7 @@ def bond_factors(mode: str, model, tolerance: float) -> wp.array | None:
         volume_bond_factors(m, len(bulk_offsets(m.horizon_m / m.dx_m, tolerance)), factor)
         return factor
     sums = wp.zeros(m.n_points, dtype=wp.vec3d, device=m.device)
-    axis_energy_sums(m, m.parabolic, factor, sums)  # factor is still all ones
+    axis_energy_sums(m, sums)
     bulk = bulk_axis_sums(m.dx_m, m.horizon_m, m.c0, m.parabolic, tolerance)
     point = sums.numpy()
     # A point without bonds along an axis keeps the factor 1 there (it has nothing to scale).
