@@ -22,42 +22,17 @@ from pathlib import Path
 import h5py
 
 from warp_pd.accuracy import beam_failure_load_theory, beam_stiffness_theory
+from warp_pd.beam_layout import beam_overrides, contact_line_span_m
 from warp_pd.config import load_scenario
 from warp_pd.failure import failure_summary
 from warp_pd.runner import RunOptions, run_scenario
 
-TEST_SPEED = 0.763e-3  # [m/s]
-E, H, B, SPAN = 6.81e9, 0.07, 0.07, 0.6
 
-
-def beam_overrides(height_points: int, rate: float) -> list[str]:
-    dx = H / height_points
-    nx = int(round(0.65 / dx))
-    if nx % 2 == 0:
-        nx += -1 if abs((nx - 1) * dx - 0.65) <= abs((nx + 1) * dx - 0.65) else 1
-    mid = 0.5 * nx * dx
-    r = 0.01
-    return [f"body.spacing_m={dx!r}", f"body.points=[{nx}, {height_points}, {height_points}]",
-            f"cylinders.pin.center_m=[{mid!r}, {B / 2!r}, {H + 2 * r!r}]",
-            f"cylinders.support_left.center_m=[{mid - SPAN / 2!r}, {B / 2!r}, {-r!r}]",
-            f"cylinders.support_right.center_m=[{mid + SPAN / 2!r}, {B / 2!r}, {-r!r}]",
-            f"probes.midspan_deflection.point_m=[{mid!r}, {B / 2!r}, 0.0]",
-            f"probes.over_left_support.point_m=[{mid - SPAN / 2!r}, {B / 2!r}, 0.0]",
-            f"probes.over_right_support.point_m=[{mid + SPAN / 2!r}, {B / 2!r}, 0.0]",
-            f"boundary.regions.symmetry.box_min_m=[{mid - 0.1 * dx!r}, -1.0, -1.0]",
-            f"boundary.regions.symmetry.box_max_m=[{mid + 0.1 * dx!r}, 1.0, 1.0]",
-            f"time.dt_s={2.5e-6 * dx / 0.007!r}", f"time.duration_s={1.0 / rate!r}",
-            f"cylinders.pin.speed_m_s={rate * TEST_SPEED!r}", "output.snapshot_interval_s=0.0",
-            f"output.flush_interval_s={0.005 / rate!r}"]
-
-
-def theory():
-    """Failure load 2 sigma b h^2 / (3 L) and Timoshenko stiffness (kappa = 5/6, nu = 1/4)."""
-    inertia = B * H**3 / 12
-    config = load_scenario("three_point_bending").config
-    k = beam_stiffness_theory(config)
-    return {"P_sigma_t_N": beam_failure_load_theory(config), "P_sigma_f_N": 2 * 2.5e6 * B * H**2 / (3 * SPAN),
-            "k_N_per_m": k, "k_bending_only_N_per_m": 48 * E * inertia / SPAN**3}
+def theory(config) -> dict:
+    """Failure load 2 sigma_t b h^2 / (3 L) and Timoshenko stiffness (kappa = 5/6, nu = 1/4),
+    L the case's contact-line span."""
+    return {"P_sigma_t_N": beam_failure_load_theory(config), "k_N_per_m": beam_stiffness_theory(config),
+            "span_m": contact_line_span_m(config)}
 
 
 ELASTIC = ["material.yield_strength_Pa=1e12", "material.flexural_strength_Pa=1e12"]
@@ -66,7 +41,9 @@ ELASTIC = ["material.yield_strength_Pa=1e12", "material.flexural_strength_Pa=1e1
 def run_case(height_points, rate, device, out: Path, elastic: bool = False, extra: tuple = ()) -> dict:
     """Run a case (or take a finished one), its failure statistics recomputed from results.h5."""
     case = out / f"h{height_points}_rate{rate:g}{'_elastic' if elastic else ''}"
-    overrides = beam_overrides(height_points, rate) + list(extra)
+    overrides = beam_overrides(height_points, rate) + [
+        f"time.duration_s={1.0 / rate!r}", "output.snapshot_interval_s=0.0",
+        f"output.flush_interval_s={0.005 / rate!r}"] + list(extra)
     if elastic:  # 0.15 mm of pin travel at 20x: well short of failure, several beam periods
         overrides += ELASTIC + [f"time.duration_s={0.2 / rate!r}"]
     loaded = load_scenario("three_point_bending", overrides)
@@ -79,6 +56,7 @@ def run_case(height_points, rate, device, out: Path, elastic: bool = False, extr
         cols = {k: f[k][:] for k in ("time", "pin/force", "beam/broken_bonds", "beam/midspan_deflection")}
     summary.update(failure_summary(cols["time"], cols["pin/force"], cols["beam/midspan_deflection"],
                                    cols["beam/broken_bonds"], cfg.failure, cfg.time.dt_s * cfg.output.series_every_steps))
+    summary["theory"] = theory(cfg)
     return summary
 
 
@@ -96,7 +74,6 @@ def main():
                     help="a further override for every case, e.g. body.surface_correction='\"energy\"'")
     args = ap.parse_args()
     out = Path(args.out)
-    th = theory()
     cases = [(int(h), float(r)) for h in args.heights.split(",") for r in args.rates.split(",")]
     cases += [(int(h), args.resolution_rate) for h in args.resolution_heights.split(",")]
     rows = []
@@ -104,20 +81,20 @@ def main():
         s = run_case(h, r, args.device, out, args.elastic, tuple(args.sets))
         rows.append((h, r, s))
         print(f"done: {h} points through the height, {r:g}x speed", flush=True)
-    print(f"\nbeam theory: P(sigma_t) = {th['P_sigma_t_N']:.1f} N, P(sigma_f) = {th['P_sigma_f_N']:.1f} N, "
-          f"k = {th['k_N_per_m']:.4g} N/m with shear ({th['k_bending_only_N_per_m']:.4g} bending only)\n")
-    print("| points through h | pin speed | points | steps | P_fail [N] | P/P(sigma_t) | deflection at fail [mm] "
-          "| t_fail [s] | k [N/m] | k/k_theory | wall [s] | device |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    pt, kt = th["P_sigma_t_N"], th["k_N_per_m"]
+    print("\nbeam theory per case: P(sigma_t) = 2 sigma_t b h^2 / (3 L), k Timoshenko, L the contact-line span\n")
+    print("| points through h | pin speed | points | steps | span [m] | P_fail [N] | P/P(sigma_t) | max before break [N] "
+          "| deflection at fail [mm] | t_fail [s] | k [N/m] | k/k_Timoshenko | wall [s] | device |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 
     def fmt(x, spec):
         return "-" if x is None else format(x, spec)
 
     for h, r, s in rows:
         p, k, d = s.get("P_fail_N"), s.get("stiffness_N_per_m"), s.get("deflection_at_fail_m")
-        cells = [str(h), f"{r:g}x", str(s["particles"]), str(s["steps"]), fmt(p, ".1f"),
-                 fmt(None if p is None else p / pt, ".3f"), fmt(None if d is None else d * 1e3, ".4f"),
+        pt, kt = s["theory"]["P_sigma_t_N"], s["theory"]["k_N_per_m"]
+        cells = [str(h), f"{r:g}x", str(s["particles"]), str(s["steps"]), f"{s['theory']['span_m']:.4f}",
+                 fmt(p, ".1f"), fmt(None if p is None else p / pt, ".3f"),
+                 fmt(s.get("P_peak_before_break_N"), ".1f"), fmt(None if d is None else d * 1e3, ".4f"),
                  fmt(s.get("t_fail_s"), ".4f"), fmt(k, ".4g"), fmt(None if k is None else k / kt, ".3f"),
                  f"{s['wall_s']:.1f}", s["device_name"]]
         print("| " + " | ".join(cells) + " |")

@@ -5,6 +5,7 @@ stiffness of a coarse beam against beam theory."""
 import numpy as np
 import pytest
 
+from warp_pd.beam_layout import beam_overrides, contact_line_span_m
 from warp_pd.config import load_scenario
 from warp_pd.model import build_model
 
@@ -19,7 +20,7 @@ def test_scenario_builds_as_specified(device):
     b = model.cylinders
     centers = dict(zip(b.names, b.center0.numpy()))
     span = centers["support_right"][0] - centers["support_left"][0]
-    assert span == pytest.approx(0.6, abs=1e-12)
+    assert span == pytest.approx(86 * 0.007, abs=1e-12)  # 43 spacings either side of mid-span
     mid = 0.5 * (model.x0_host[:, 0].min() + model.x0_host[:, 0].max())
     assert centers["pin"][0] == pytest.approx(mid) and centers["pin"][2] > model.x0_host[:, 2].max()
     assert centers["support_left"][2] < model.x0_host[:, 2].min()
@@ -45,27 +46,83 @@ def test_tensile_strength_from_eq21_22():
     assert s0 == pytest.approx(sigma_t / E) and sc == pytest.approx(-4 * s0)
 
 
-# The coarse beam: 47 x 5 x 5 points at dx = 14 mm (the same span, supports and pin).
-COARSE = ["body.spacing_m=0.014", "body.points=[47, 5, 5]", "cylinders.pin.center_m=[0.329, 0.035, 0.08]",
-          "cylinders.support_left.center_m=[0.029, 0.035, -0.01]",
-          "cylinders.support_right.center_m=[0.629, 0.035, -0.01]",
-          "probes.midspan_deflection.point_m=[0.329, 0.035, 0.0]",
-          "probes.over_left_support.point_m=[0.029, 0.035, 0.0]",
-          "probes.over_right_support.point_m=[0.629, 0.035, 0.0]",
-          "boundary.regions.symmetry.box_min_m=[0.325, -1.0, -1.0]",
-          "boundary.regions.symmetry.box_max_m=[0.333, 1.0, 1.0]",
-          "time.dt_s=5e-6", "output.snapshot_interval_s=0.0", "output.flush_interval_s=0.002"]
+# The coarse beam: 47 x 5 x 5 points at dx = 14 mm, supports 21 spacings either side of the
+# mid-span column (0.588 m apart).
+COARSE = beam_overrides(5) + ["output.snapshot_interval_s=0.0", "output.flush_interval_s=0.002"]
+
+
+@pytest.mark.parametrize("height_points", [5, 10, 20, 40])
+def test_pin_and_supports_sit_over_lattice_columns(height_points):
+    cfg = load_scenario("three_point_bending", beam_overrides(height_points)).config
+    body = cfg.body
+    columns = body.origin_m[0] + (np.arange(body.shape[0]) + 0.5) * body.dx
+    for name, cyl in cfg.cylinders.items():
+        assert np.abs(columns - cyl.center_m[0]).min() < 1e-9 * body.dx, name
+    mid = 0.5 * body.shape[0] * body.dx
+    assert cfg.cylinders["pin"].center_m[0] == pytest.approx(mid, abs=1e-12)
+    # the span is the whole number of spacings nearest the test's 0.6 m: within one dx of it
+    assert abs(contact_line_span_m(cfg) - 0.6) <= body.dx
+
+
+def test_the_shipped_beam_is_the_layout_at_ten_points():
+    shipped = load_scenario("three_point_bending").config
+    laid_out = load_scenario("three_point_bending", beam_overrides(10)).config
+    assert shipped.body.shape == laid_out.body.shape and shipped.body.dx == pytest.approx(laid_out.body.dx)
+    for name in shipped.cylinders:
+        assert shipped.cylinders[name].center_m[0] == pytest.approx(laid_out.cylinders[name].center_m[0], abs=1e-12)
+    for name in shipped.probes:
+        assert shipped.probes[name].point_m == pytest.approx(laid_out.probes[name].point_m, abs=1e-12)
+    assert shipped.time.dt_s == pytest.approx(laid_out.time.dt_s)
+
+
+def test_beam_theory_uses_the_contact_lines():
+    """A support whose axis is off the lattice touches the nearest column (or, halfway between
+    two, both): theory's span is between the lines it touches, not between the axes."""
+    base = load_scenario("three_point_bending", beam_overrides(5)).config
+    dx = base.body.dx
+    left = base.cylinders["support_left"].center_m[0]
+    right = base.cylinders["support_right"].center_m[0]
+    off = load_scenario("three_point_bending", beam_overrides(5) + [
+        f"cylinders.support_left.center_m=[{left + 0.3 * dx!r}, 0.035, -0.01]",
+        f"cylinders.support_right.center_m=[{right + 0.5 * dx!r}, 0.035, -0.01]"]).config
+    assert contact_line_span_m(base) == pytest.approx(42 * dx)
+    # left: still its column (0.3 dx away, the next is 0.7 dx); right: halfway, the two columns' middle
+    assert contact_line_span_m(off) == pytest.approx(42.5 * dx)
+
+
+@pytest.mark.parametrize("phase", [0.0, 1.0, 2.0, 3.0, 4.0, 5.0])
+def test_failure_load_is_read_off_the_trend_not_the_ringing(phase):
+    """A load rising as P(t) = a t - b t^2 (bending over, as yield makes it) with ringing of
+    amplitude A = 60 N and period 1.1 ms: the quadratic fit over [t_fail/4, t_fail] leaves at
+    most 0.41 A of the ringing at its end (the residue of a least-squares quadratic against a
+    sinusoid over 6.8 periods, worst phase), where the largest value rides a peak."""
+    from warp_pd.config import Failure
+    from warp_pd.failure import failure_summary
+
+    t = np.arange(0, 0.01, 1e-6)
+    trend = 1e5 * t - 2e6 * t**2  # 800 N at t = 10 ms
+    amplitude = 60.0
+    force = trend + amplitude * np.sin(2 * np.pi * t / 1.1e-3 + phase)
+    broken = np.where(t >= t[-200], 5, 0)
+    force[-200:] *= 0.2  # the crack: the load drops
+    cfg = Failure(cylinder="pin", load_drop_fraction=0.5, smoothing_s=1e-4)
+    out = failure_summary(t, force, None, broken, cfg, 1e-6)
+    end = len(t) - 200
+    assert out["t_fail_s"] == pytest.approx(t[end])
+    assert abs(out["P_fail_N"] - trend[end]) < 0.42 * amplitude
+    # the largest smoothed load before the break: the trend's end plus whatever peak is near it
+    assert out["P_peak_before_break_N"] >= out["P_fail_N"] - 0.42 * amplitude
 
 
 def timoshenko_stiffness():
-    """P/delta of the simply supported beam (L = 0.6 m, b = h = 0.07 m) under a mid-span load,
+    """P/delta of the simply supported beam (L = 0.588 m, b = h = 0.07 m) under a mid-span load,
     with the shear term: delta = P L^3 / (48 E I) + P L / (4 kappa G A), kappa = 5/6,
-    G = E / (2 (1 + 1/4)); about 2.909e6 N/m."""
+    G = E / (2 (1 + 1/4)); about 3.08e6 N/m."""
     from warp_pd.accuracy import beam_stiffness_theory
 
     k = beam_stiffness_theory(load_scenario("three_point_bending", COARSE).config)
-    inertia = 0.07**4 / 12
-    assert k == pytest.approx(1.0 / (0.6**3 / (48 * E * inertia) + 0.6 / (4 * (5 / 6) * (E / 2.5) * 0.07**2)))
+    inertia, span = 0.07**4 / 12, 42 * 0.014
+    assert k == pytest.approx(1.0 / (span**3 / (48 * E * inertia) + span / (4 * (5 / 6) * (E / 2.5) * 0.07**2)))
     return k
 
 
@@ -106,11 +163,11 @@ def test_coarse_beam_stiffness_against_beam_theory(coarse_elastic_run):
     w = t > 2e-3
     k = np.polyfit(t[w], force[w], 1)[0] / np.polyfit(t[w], deflection[w], 1)[0]
     ratio = k / timoshenko_stiffness()
-    # The elastic PD beam is softer than Timoshenko's: the study in docs/results.md measured
-    # k/k_theory = 0.801 (5 points through the height) and 0.834 (10 points), elastic at 20x,
-    # and 0.817-0.823 from 1x to 20x with plasticity at 5 points. This 5-point beam must lie in
-    # its range, 0.801-0.823, widened by the scatter between fit windows (+-0.02).
-    assert 0.78 < ratio < 0.84
+    # The elastic PD beam without surface correction is softer than Timoshenko's: the
+    # quasi-static (5x) study in docs/results.md measured k/k_theory = 0.635 at 5 points through
+    # the height and 0.798 at 10, supports over lattice columns. This 20x fit over 8 ms must lie
+    # within the fit-window scatter of the ringing at 20x (+-0.05) of the 5x value.
+    assert 0.585 < ratio < 0.685
 
 
 def test_pin_force_is_the_sum_of_its_points_momentum_change(device):
@@ -163,10 +220,10 @@ def test_stats_gives_the_beams_pin_load(coarse_elastic_run):
 
 def test_beam_theory_failure_load():
     # P = 2 sigma_t b h^2 / (3 L): sigma_t = 2.31 MPa (Eq 21-22 from sigma_f, the paper's value),
-    # b = h = 70 mm, L = 0.6 m between the supports' axes: 880.4 N.
+    # b = h = 70 mm, L = 86 dx = 0.602 m between the supports' contact lines: 877.4 N.
     from warp_pd.accuracy import beam_failure_load_theory
 
     cfg = load_scenario("three_point_bending").config
     sigma_t = cfg.material.tensile_strength_from_flexural(0.07)
-    assert beam_failure_load_theory(cfg) == pytest.approx(2 * sigma_t * 0.07 * 0.07**2 / (3 * 0.6), rel=1e-9)
-    assert beam_failure_load_theory(cfg) == pytest.approx(880.4, abs=0.1)
+    assert beam_failure_load_theory(cfg) == pytest.approx(2 * sigma_t * 0.07 * 0.07**2 / (3 * 0.602), rel=1e-9)
+    assert beam_failure_load_theory(cfg) == pytest.approx(877.4, abs=0.1)

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .beam_layout import contact_line_span_m
 from .config import Scenario
 from .errors import WarpPdError
 from .geometry import lattice_points
@@ -58,11 +59,11 @@ def bar_metrics(config: Scenario, data: dict) -> dict:
 
 def beam_stiffness_theory(config: Scenario) -> float:
     """Timoshenko mid-span stiffness 1 / (L^3/(48 E I) + L/(4 kappa G A)), kappa = 5/6, G = E/2.5
-    (nu = 1/4); L is the distance between the supports' axes, b and h the beam's width and height."""
+    (nu = 1/4); L is the distance between the supports' contact lines, b and h the beam's width
+    and height."""
     body, E = config.body, config.material.youngs_modulus_Pa
     b, h = body.shape[1] * body.dx, body.shape[2] * body.dx
-    xs = sorted(c.center_m[0] for n, c in config.cylinders.items() if n != config.failure.cylinder)
-    span = xs[-1] - xs[0]
+    span = contact_line_span_m(config)
     inertia = b * h**3 / 12.0
     return 1.0 / (span**3 / (48.0 * E * inertia) + span / (4.0 * (5.0 / 6.0) * (E / 2.5) * b * h))
 
@@ -79,8 +80,7 @@ def beam_failure_load_theory(config: Scenario) -> float | None:
         sigma_t = mat.tensile_strength_from_flexural(h)
     else:
         return None
-    xs = sorted(c.center_m[0] for n, c in config.cylinders.items() if n != config.failure.cylinder)
-    return 2.0 * sigma_t * b * h**2 / (3.0 * (xs[-1] - xs[0]))
+    return 2.0 * sigma_t * b * h**2 / (3.0 * contact_line_span_m(config))
 
 
 def case_metrics(run_dir: Path) -> dict[str, tuple[float | None, float | None]]:

@@ -37,16 +37,30 @@ def beam_deflection(columns: dict, body: str, cfg: Failure):
     return columns[f"{body}/{cfg.deflection_probe}"] if cfg.deflection_probe else None
 
 
+def value_at_break(t: np.ndarray, values, end: int) -> float:
+    """The least-squares quadratic in time of `values` over [t_fail / 4, t_fail], evaluated at
+    the break: the load the beam carried as it cracked. A smooth trend (elastic rise bending
+    over at yield) is followed to its curvature; ringing of contact and beam of amplitude A with
+    at least ~1.5 periods in the window leaves at most 0.41 A at the window's end (0.2 A rms
+    over phases), where a maximum picks up its peaks, +A."""
+    window = slice(end // 4, end + 1)
+    if window.stop - window.start < 4:
+        return float(np.asarray(values)[end])
+    tw = t[window] - t[end]
+    return float(np.polyval(np.polyfit(tw, np.asarray(values, dtype=np.float64)[window], 2), 0.0))
+
+
 def failure_summary(t, force, deflection, broken, cfg: Failure, dt_row_s: float) -> dict:
     """P_fail_N, deflection_at_fail_m, t_fail_s, stiffness_N_per_m (None where undefined).
 
-    Failure starts at the first broken bond (t_fail); P_fail is the largest smoothed load up
-    to then, which keeps the dynamic spike of the breaking beam out of it. The stiffness is
-    (dF/dt) / (d delta/dt), each slope a least-squares line against time over
-    [0.1, 0.5] t_fail: past the start-up transient, before yield and cracking bend the curve
-    over. Load and deflection both ring about straight lines at the loading rate (the pin
-    starts at full speed), and fitting each against time averages the ringing out, where
-    fitting load against deflection would pair the two oscillations.
+    Failure starts at the first broken bond (t_fail); P_fail is the load then, read off a fit
+    (`value_at_break`) so that it measures the beam and not the ringing; P_peak_before_break_N
+    is the largest smoothed load up to then. The stiffness is (dF/dt) / (d delta/dt), each
+    slope a least-squares line against time over [0.1, 0.5] t_fail: past the start-up
+    transient, before yield and cracking bend the curve over. Load and deflection both ring
+    about straight lines at the loading rate (the pin starts at full speed), and fitting each
+    against time averages the ringing out, where fitting load against deflection would pair
+    the two oscillations.
     """
     t = np.asarray(t)
     fs = smooth(force, window_rows(cfg, dt_row_s))
@@ -54,19 +68,19 @@ def failure_summary(t, force, deflection, broken, cfg: Failure, dt_row_s: float)
     cracked = np.flatnonzero(broken > 0)
     is_failed = failed(fs, broken, cfg)
     end = int(cracked[0]) if len(cracked) else len(fs) - 1
-    out = {"failed": bool(is_failed), "P_fail_N": None, "t_fail_s": None, "deflection_at_fail_m": None,
-           "P_peak_N": float(fs.max()) if len(fs) else 0.0, "stiffness_N_per_m": None}
+    out = {"failed": bool(is_failed), "P_fail_N": None, "P_peak_before_break_N": None, "t_fail_s": None,
+           "deflection_at_fail_m": None, "P_peak_N": float(fs.max()) if len(fs) else None,
+           "stiffness_N_per_m": None}
     if len(fs) == 0:
         return out
-    peak = int(np.argmax(fs[:end + 1]))
     if is_failed:
-        out["P_fail_N"] = float(fs[peak])
+        out["P_fail_N"] = value_at_break(t, force, end)
+        out["P_peak_before_break_N"] = float(fs[:end + 1].max())
         out["t_fail_s"] = float(t[end])
     if deflection is None:
         return out
-    d = smooth(deflection, window_rows(cfg, dt_row_s))
     if is_failed:
-        out["deflection_at_fail_m"] = float(d[peak])
+        out["deflection_at_fail_m"] = value_at_break(t, deflection, end)
     window = slice(int(0.1 * end), int(0.5 * end) + 1)
     if window.stop - window.start >= 3:
         rate_d = np.polyfit(t[window], np.asarray(deflection)[window], 1)[0]
