@@ -24,7 +24,8 @@ import warp as wp
 
 from .launch import LaunchPlan, launch_together
 from .pairs import pair_force_kernel
-from .types import BROKEN_BELOW, BROKEN_STRETCH, ModelArrays, StateArrays, atomics_mode, vec3_of
+from .fixed_point import damage_quanta
+from .types import BROKEN_BELOW, BROKEN_STRETCH, ModelArrays, StateArrays, vec3_of
 
 
 # Slots a thread loads before it evaluates any of them: independent gathers in flight hide
@@ -34,7 +35,7 @@ UNROLL = 2
 
 @functools.cache
 def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, breaks_in_compression: bool,
-                      protected_points: bool, deterministic: bool = False, unroll: int = UNROLL,
+                      protected_points: bool, unroll: int = UNROLL,
                       capped: bool = False, corrected: bool = False):
     vec3 = vec3_of(scalar)
     in_stretch = plastic and damage  # broken bonds marked in the plastic stretch, no flag array
@@ -43,7 +44,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     scalars = wp.types.vector(unroll, scalar)
     vectors = wp.types.matrix((unroll, 3), scalar)
 
-    @wp.kernel(module="unique", enable_backward=False, module_options=atomics_mode(deterministic))
+    @wp.kernel(module="unique", enable_backward=False)
     def bond_forces(
         x0: wp.array(dtype=vec3),
         u: wp.array(dtype=vec3),
@@ -69,8 +70,8 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         slot: wp.int32,
         acc: wp.array(dtype=vec3),
         broken: wp.array(dtype=wp.int32),
-        broken_total: wp.array(dtype=wp.int32),
-        damage_sum: wp.array(dtype=wp.float64),
+        broken_total: wp.array(dtype=wp.int64),
+        damage_sum: wp.array(dtype=wp.int64),
     ):
         t = wp.tid()
         lane = t / points_here  # consecutive threads: consecutive points, one lane
@@ -162,8 +163,8 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         if wp.static(damage):
             if newly > 0:
                 wp.atomic_add(broken, i, newly)  # lanes of one point may meet here
-                wp.atomic_add(broken_total, slot, newly)
-                wp.atomic_add(damage_sum, slot, wp.float64(newly) / wp.float64(count))
+                wp.atomic_add(broken_total, slot, wp.int64(newly))
+                wp.atomic_add(damage_sum, slot, damage_quanta(newly, count))  # fixed point: any order
 
     return bond_forces
 
@@ -183,7 +184,7 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -
         eval_pair_forces(m, state, plan)
         return
     kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
-                               m.unbreakable is not None, plan.deterministic, capped=m.broken_bonds_push,
+                               m.unbreakable is not None, capped=m.broken_bonds_push,
                                corrected=m.bond_factor is not None)
     inputs = [m.x0, state.u, m.bond_partner, *m.strides, m.bond_count, state.bond_alive, state.plastic_stretch,
               m.unbreakable, m.bond_factor, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield,

@@ -4,7 +4,8 @@ After the predictor, a point closer than R to a cylinder's axis is moved radiall
 surface by d = R - d0 along the radial unit normal n (Eq 12-13); its velocity is reset from
 the corrected displacement, v_c = (u_c - u(n)) / dt = v_p + d n / dt (Eq 14); and the force it
 puts on the cylinder is F_k = -rho V (v_c - v_p) / dt = -rho V d n / dt^2 (Eq 15), summed with
-atomics (Eq 16). A point of a boundary set moves only in the components its set leaves free
+integer atomics (Eq 16): each point's -rho V d n in fixed point (kernels/fixed_point.py), so
+that the sum comes out the same whatever the order of the threads. A point of a boundary set moves only in the components its set leaves free
 (a fixed point not at all), and only that part of the shift counts towards the force.
 """
 
@@ -12,14 +13,15 @@ import functools
 
 import warp as wp
 
-from .types import ModelArrays, StateArrays, atomics_mode, vec3_of
+from .fixed_point import push_quanta
+from .types import ModelArrays, StateArrays, vec3_of
 
 
 @functools.cache
-def relocation_kernel(scalar, has_bc: bool, deterministic: bool = False):
+def relocation_kernel(scalar, has_bc: bool):
     vec3 = vec3_of(scalar)
 
-    @wp.kernel(module="unique", enable_backward=False, module_options=atomics_mode(deterministic))
+    @wp.kernel(module="unique", enable_backward=False)
     def relocate(
         x0: wp.array(dtype=vec3),
         u: wp.array(dtype=vec3),
@@ -31,7 +33,8 @@ def relocation_kernel(scalar, has_bc: bool, deterministic: bool = False):
         radius: wp.array(dtype=wp.float64),
         point_mass_kg: wp.float64,
         dt: wp.float64,
-        force: wp.array(dtype=wp.vec3d),
+        inv_quantum: wp.float64,
+        push: wp.array(dtype=wp.int64),
         contacts: wp.array(dtype=wp.int32),
     ):
         i = wp.tid()
@@ -61,7 +64,9 @@ def relocation_kernel(scalar, has_bc: bool, deterministic: bool = False):
                     n = wp.normalize(wp.cross(a, wp.vec3d(a[1], a[2], a[0]) + wp.vec3d(0.1, 0.2, 0.3)))
                 shift = wp.cw_mul(free, (R - d0) * n)
                 moved = moved + shift
-                wp.atomic_add(force, b, -point_mass_kg * shift / (dt * dt))
+                load = -point_mass_kg * shift  # F dt^2 [kg m]
+                for k in range(3):
+                    wp.atomic_add(push, 3 * b + k, push_quanta(load[k], inv_quantum))
                 wp.atomic_add(contacts, b, 1)
         if wp.length_sq(moved) > wp.float64(0.0):
             u[i] = u[i] + vec3(moved)
@@ -70,16 +75,16 @@ def relocation_kernel(scalar, has_bc: bool, deterministic: bool = False):
     return relocate
 
 
-def relocate_into_cylinders(model: ModelArrays, state: StateArrays, dt_s: float, deterministic: bool) -> None:
+def relocate_into_cylinders(model: ModelArrays, state: StateArrays, dt_s: float) -> None:
     """Move points out of every cylinder at its position for the new time level."""
     cylinders = model.cylinders
     if cylinders.count == 0:
         return
     wp.launch(
-        relocation_kernel(model.scalar, model.bc_index is not None, deterministic),
+        relocation_kernel(model.scalar, model.bc_index is not None),
         dim=model.n_points,
         inputs=[model.x0, state.u, state.v, model.bc_index, model.bc_mask, state.cylinder_center, cylinders.axis,
-                cylinders.radius, model.point_mass_kg, float(dt_s)],
-        outputs=[state.cylinder_force, state.contacts],
+                cylinders.radius, model.point_mass_kg, float(dt_s), 1.0 / model.push_quantum_kg_m],
+        outputs=[state.cylinder_push, state.contacts],
         device=model.device,
     )

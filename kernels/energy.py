@@ -10,17 +10,19 @@ import functools
 import warp as wp
 
 from .launch import LaunchPlan, launch_together
-from .types import BROKEN_BELOW, ModelArrays, StateArrays, vec3_of
+from .types import BROKEN_BELOW, ModelArrays, StateArrays, atomics_mode, vec3_of
 
 
 @functools.cache
-def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool, corrected: bool = False):
+def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool, corrected: bool = False,
+                   deterministic: bool = False):
     """(point_energy, accumulate): W_i into an array; and, at a step n that is a multiple of
     `every`, for the points first_point, first_point + 1, ... of one range, sum_i W_i V (from
     u(n)) and sum_i 1/2 m |v_i|^2 (v(n - 1/2)) added into sums[2 slot], sums[2 slot + 1] (other
     steps return at once). On the CPU each range is one serial launch, so the sums are the same
     bits every run; on CUDA they are float64 atomics, whose last bits may vary run to run
-    (nothing in the step reads them)."""
+    (nothing in the step reads them) unless `deterministic` (numerics.deterministic) puts
+    them in Warp's deterministic mode."""
     vec3 = vec3_of(scalar)
 
     @wp.func
@@ -83,7 +85,7 @@ def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool, correct
         strain_energy_density[i] = density(i, x0, u, partner, slot_stride, point_stride, bond_count, alive,
                                            plastic_stretch, bond_factor, c0, inv_delta2, volume)
 
-    @wp.kernel(module="unique", enable_backward=False)
+    @wp.kernel(module="unique", enable_backward=False, module_options=atomics_mode(deterministic))
     def accumulate(
         step: wp.array(dtype=wp.int32),
         every: wp.int32,
@@ -180,7 +182,8 @@ def record_energies(model: ModelArrays, state: StateArrays, plan: LaunchPlan, ev
     series ring, at a step n that is a multiple of `every` (graph-safe: the step is read on the
     device). `sums`: float64 scratch, two per range of `energy_ranges`, zero on entry."""
     m = model
-    _, accumulate = energy_kernels(m.scalar, m.parabolic, m.plastic, m.damage, m.bond_factor is not None)
+    _, accumulate = energy_kernels(m.scalar, m.parabolic, m.plastic, m.damage, m.bond_factor is not None,
+                                   plan.deterministic)
     bounds = energy_ranges(plan, m.n_points)
     inputs = [state.step, int(every), m.x0, state.u, state.v, m.bond_partner, *m.strides, m.bond_count,
               state.bond_alive, state.plastic_stretch, m.bond_factor, float(m.c0), float(m.inv_delta2), float(m.volume_m3),

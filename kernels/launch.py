@@ -18,7 +18,7 @@ class LaunchPlan:
     pair_plan: PairPlan | None  # CPU: bands for evaluating each bond once
     cpu_threads: int  # threads sharing the bond forces (1 on CUDA)
     pool: ThreadPoolExecutor | None  # threads launching the CPU ranges or bands; None on CUDA or one range
-    deterministic: bool  # float atomics in Warp's deterministic mode (numerics.deterministic)
+    deterministic: bool  # the energy series' float atomics in Warp's deterministic mode (numerics.deterministic)
 
     @property
     def partitions(self) -> int:

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import warp as wp
 
+from .fixed_point import damage_quanta
 from .types import BROKEN_BELOW, BROKEN_STRETCH, vec3_of
 
 
@@ -73,8 +74,8 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         band_size: wp.int32,
         acc: wp.array(dtype=vec3),
         broken: wp.array(dtype=wp.int32),
-        broken_total: wp.array(dtype=wp.int32),
-        damage_sum: wp.array(dtype=wp.float64),
+        broken_total: wp.array(dtype=wp.int64),
+        damage_sum: wp.array(dtype=wp.int64),
     ):
         i = order[wp.tid()]
         base = i * width
@@ -83,7 +84,7 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         count = bond_count[i]
         f = vec3()
         newly = int(0)
-        damage_j = wp.float64(0.0)
+        damage_j = wp.int64(0)
         for k in range(first_upper[i], count):  # the bonds to lower indices are evaluated there
             b = base + k
             j = partner[b]
@@ -133,7 +134,7 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                         alive[reverse[b]] = wp.uint8(0)
                     newly += 1
                     broken[j] = broken[j] + 1
-                    damage_j += wp.float64(1.0) / wp.float64(bond_count[j])
+                    damage_j += damage_quanta(1, bond_count[j])
                     continue
             elastic = s
             if wp.static(plastic):
@@ -157,7 +158,7 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
             if newly > 0:
                 band = i / band_size
                 broken[i] = broken[i] + newly
-                broken_total[band] = broken_total[band] + 2 * newly  # directed bonds, as on CUDA
-                damage_sum[band] = damage_sum[band] + wp.float64(newly) / wp.float64(count) + damage_j
+                broken_total[band] = broken_total[band] + wp.int64(2 * newly)  # directed bonds, as on CUDA
+                damage_sum[band] = damage_sum[band] + damage_quanta(newly, count) + damage_j
 
     return pair_forces

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import warp as wp
 
+from .fixed_point import DAMAGE_ONE
 from .types import ModelArrays, StateArrays, vec3_of
 
 
@@ -58,6 +59,12 @@ class RowLayout:
 R = RowLayout
 
 
+@wp.func
+def fixed_force(push: wp.array(dtype=wp.int64), b: int, scale: wp.float64) -> wp.vec3d:
+    """Cylinder b's contact force [N] from its fixed-point sum of F dt^2."""
+    return wp.vec3d(wp.float64(push[3 * b]), wp.float64(push[3 * b + 1]), wp.float64(push[3 * b + 2])) * scale
+
+
 @functools.cache
 def advance_kernel(scalar):
     vec3 = vec3_of(scalar)
@@ -74,13 +81,14 @@ def advance_kernel(scalar):
         load_direction: wp.array(dtype=wp.vec3d),
         n_points: wp.int32,
         every: wp.int32,
+        push_quantum: wp.float64,
         step: wp.array(dtype=wp.int32),
         sdof_state: wp.array(dtype=wp.float64),
-        cylinder_force: wp.array(dtype=wp.vec3d),
+        cylinder_push: wp.array(dtype=wp.int64),
         contacts: wp.array(dtype=wp.int32),
         cylinder_center: wp.array(dtype=wp.vec3d),
-        broken_total: wp.array(dtype=wp.int32),
-        damage_sum: wp.array(dtype=wp.float64),
+        broken_total: wp.array(dtype=wp.int64),
+        damage_sum: wp.array(dtype=wp.int64),
         u: wp.array(dtype=vec3),
         probe_index: wp.array(dtype=wp.int32),
         probe_direction: wp.array(dtype=wp.vec3d),
@@ -92,8 +100,9 @@ def advance_kernel(scalar):
         u_next = wp.float64(0.0)
         v_now = wp.float64(0.0)
         a_now = wp.float64(0.0)
+        force_scale = push_quantum / (dt * dt)  # fixed-point F dt^2 to F [N] (kernels/fixed_point.py)
         if sdof_cylinder >= 0:
-            f = wp.dot(cylinder_force[sdof_cylinder], load_direction[sdof_cylinder])
+            f = wp.dot(fixed_force(cylinder_push, sdof_cylinder, force_scale), load_direction[sdof_cylinder])
             u_prev = sdof_state[0]
             u_now = sdof_state[1]
             half_c = damping * dt * wp.float64(0.5)
@@ -110,15 +119,16 @@ def advance_kernel(scalar):
             history[row, wp.static(R.U)] = u_now
             history[row, wp.static(R.V)] = v_now
             history[row, wp.static(R.A)] = a_now
-            broken = int(0)
-            damage = wp.float64(0.0)
+            broken = wp.int64(0)
+            damage = wp.int64(0)
             for p in range(broken_total.shape[0]):  # one slot per bond-force partition
                 broken += broken_total[p]
                 damage += damage_sum[p]
             history[row, wp.static(R.BROKEN)] = wp.float64(broken) * wp.float64(0.5)
-            history[row, wp.static(R.DAMAGE)] = damage / wp.float64(n_points)
+            history[row, wp.static(R.DAMAGE)] = wp.float64(damage) / (wp.float64(DAMAGE_ONE) * wp.float64(n_points))
             for b in range(n_cylinders):  # RowLayout.force, .contacts, .probe
-                history[row, wp.static(R.FIXED) + b] = wp.dot(cylinder_force[b], load_direction[b])
+                history[row, wp.static(R.FIXED) + b] = wp.dot(fixed_force(cylinder_push, b, force_scale),
+                                                              load_direction[b])
                 history[row, wp.static(R.FIXED) + n_cylinders + b] = wp.float64(contacts[b])
             for p in range(probe_index.shape[0]):
                 history[row, wp.static(R.FIXED) + 2 * n_cylinders + p] = wp.dot(wp.vec3d(u[probe_index[p]]),
@@ -129,7 +139,8 @@ def advance_kernel(scalar):
             if b == sdof_cylinder:
                 c = c + u_next * load_direction[b]
             cylinder_center[b] = c
-            cylinder_force[b] = wp.vec3d(0.0)
+            for k in range(3):
+                cylinder_push[3 * b + k] = wp.int64(0)
             contacts[b] = 0
         step[0] = n + 1
 
@@ -144,8 +155,8 @@ def advance(model: ModelArrays, state: StateArrays, dt_s: float, every: int) -> 
         advance_kernel(model.scalar),
         dim=1,
         inputs=[float(dt_s), c.sdof_cylinder, c.mass_kg, c.stiffness_N_m, c.damping_N_s_m,
-                c.center0, c.velocity, c.load_direction, model.n_points, int(every)],
-        outputs=[state.step, state.sdof_state, state.cylinder_force, state.contacts, state.cylinder_center,
+                c.center0, c.velocity, c.load_direction, model.n_points, int(every), model.push_quantum_kg_m],
+        outputs=[state.step, state.sdof_state, state.cylinder_push, state.contacts, state.cylinder_center,
                  state.broken_total, state.damage_sum, state.u, model.probe_index, model.probe_direction,
                  state.history],
         device=model.device,

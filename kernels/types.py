@@ -61,6 +61,7 @@ class ModelArrays(Protocol):
     volume_m3: float
     density_kg_m3: float
     point_mass_kg: float
+    push_quantum_kg_m: float  # the contact sums' fixed-point quantum (kernels/fixed_point.py)
     bond_partner: wp.array
     bond_count: wp.array
     max_bonds: int
@@ -102,7 +103,7 @@ class StateArrays(Protocol):
     nonfinite: wp.array
     sdof_state: wp.array
     cylinder_center: wp.array
-    cylinder_force: wp.array
+    cylinder_push: wp.array
     contacts: wp.array
     history: wp.array
     pairs: object | None  # kernels.short_range.PairList

@@ -88,9 +88,10 @@ def test_sigkill_then_resume_is_bit_identical(reference):
 
 
 @pytest.mark.skipif(DEVICES[0] != "cpu", reason="bit-identical resume is checked on the CPU")
-def test_sigterm_checkpoints_and_exits_cleanly(reference):
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])  # SIGHUP: the terminal was closed
+def test_sigterm_checkpoints_and_exits_cleanly(reference, sig):
     root = reference[0]
-    out, proc = start_and_stop(root, "terminated", signal.SIGTERM)
+    out, proc = start_and_stop(root, f"stopped_{sig.name}", sig)
     err = proc.stderr.read()
     assert proc.returncode == 3, err
     assert "warp-pd resume" in err and "Traceback" not in err
@@ -190,11 +191,11 @@ def test_counters_fold_into_this_devices_slots():
 
     from warp_pd.io.checkpoint import fold_counters
 
-    cpu = {"broken_total": np.array([4, 0, 6], dtype=np.int32), "damage_sum": np.array([0.5, 0.25, 0.0])}
+    cpu = {"broken_total": np.array([4, 0, 6], dtype=np.int64), "damage_sum": np.array([2**31, 2**30, 0])}
     out = fold_counters(cpu, SimpleNamespace(partitions=1))
-    assert out["broken_total"].tolist() == [10] and out["damage_sum"].tolist() == [0.75]
+    assert out["broken_total"].tolist() == [10] and out["damage_sum"].tolist() == [3 * 2**30]
     back = fold_counters(out, SimpleNamespace(partitions=3))
-    assert back["broken_total"].tolist() == [10, 0, 0] and back["damage_sum"].tolist() == [0.75, 0.0, 0.0]
+    assert back["broken_total"].tolist() == [10, 0, 0] and back["damage_sum"].tolist() == [3 * 2**30, 0, 0]
     same = fold_counters(cpu, SimpleNamespace(partitions=3))
     assert same["broken_total"] is cpu["broken_total"]  # a matching layout is left alone
 
@@ -205,8 +206,12 @@ def test_old_array_names_are_renamed_on_resume():
 
     from warp_pd.io.checkpoint import fit_checkpoint
 
-    model = SimpleNamespace(slot_stride=1, point_stride=3, broken_in_stretch=False)
-    old = {"body_center": np.ones((1, 3)), "body_force": np.zeros((1, 3)), "u": np.zeros((2, 3))}
-    out = fit_checkpoint(old, {"slot_stride": 1, "point_stride": 3}, model, SimpleNamespace(partitions=1))
-    assert sorted(out) == ["cylinder_center", "cylinder_force", "u"]
+    model = SimpleNamespace(slot_stride=1, point_stride=3, broken_in_stretch=False, push_quantum_kg_m=1e-9)
+    old = {"body_center": np.ones((1, 3)), "body_force": np.array([[2.0, 0.0, -0.5]]), "u": np.zeros((2, 3)),
+           "damage_sum": np.array([0.75]), "broken_total": np.array([10], dtype=np.int32)}
+    out = fit_checkpoint(old, {"slot_stride": 1, "point_stride": 3}, model, SimpleNamespace(partitions=1), 1e-4)
+    assert sorted(out) == ["broken_total", "cylinder_center", "cylinder_push", "damage_sum", "u"]
     assert out["cylinder_center"].tolist() == [[1.0, 1.0, 1.0]]
+    # float64 sums become fixed point: F dt^2 / q, and the damage sum in 2^-32
+    assert out["cylinder_push"].tolist() == [20, 0, -5] and out["cylinder_push"].dtype == np.int64
+    assert out["damage_sum"].tolist() == [3 * 2**30] and out["broken_total"].dtype == np.int64

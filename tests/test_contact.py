@@ -35,11 +35,13 @@ def test_relocation_and_momentum_force(device, axis):
         # Eq 15-16, with v_before + a dt the predicted velocity (a = bond forces / rho)
         predicted = v_before + state.acceleration() * dt
         expected = -(cfg.material.density_kg_m3 * model.volume_m3 * (v_after - predicted)).sum(0) / dt
-        assert state.cylinder_force.numpy()[0] == pytest.approx(expected, rel=1e-9, abs=1e-9)
+        force = state.cylinder_forces_N(model, dt)[0]
+        # fixed point (kernels/fixed_point.py): each relocated point's term is within q / (2 dt^2)
+        assert force == pytest.approx(expected, rel=1e-9, abs=1e-9 + moved * model.push_quantum_kg_m / (2 * dt**2))
         if n == 0:
             # the first contact: the three points on the cylinder's line of approach, 1 mm in
             assert moved == 3
-            assert state.cylinder_force.numpy()[0][0] == pytest.approx(3 * 920.0 * dx**3 * 1e-3 / dt**2, rel=1e-9)
+            assert force[0] == pytest.approx(3 * 920.0 * dx**3 * 1e-3 / dt**2, rel=1e-9)
         if moved:
             assert np.isclose(dist, radius, rtol=1e-9).sum() >= moved  # the moved ones lie on it
-        assert state.cylinder_force.numpy()[0][0] >= 0.0  # the body pushes the cylinder back along +x
+        assert force[0] >= 0.0  # the body pushes the cylinder back along +x

@@ -25,7 +25,9 @@ def test_damage_index_is_eq9(device):
     assert state.broken_count.numpy().tolist() == crossing.tolist()
     phi = crossing / total
     assert state.broken_total.numpy().sum() == crossing.sum()
-    assert state.damage_sum.numpy().sum() / model.n_points == pytest.approx(phi.mean(), rel=1e-12)
+    # fixed point: each broken bond adds round(2^32 / count) quanta, within 1/2 of 2^32 / count,
+    # so a point's damage index is within (broken bonds) / 2^33 of Eq 9's
+    assert state.damage_total() / model.n_points == pytest.approx(phi.mean(), rel=1e-12, abs=crossing.mean() / 2**33)
     assert phi.max() > 0.3 and phi.min() == 0.0
 
 
@@ -46,7 +48,7 @@ def test_cpu_partitions_give_identical_results(evaluation):
         state.u.assign(u)
         eval_bond_forces(model, state, sim.solver.plan)
         results.append((state.acceleration().copy(), state.broken_count.numpy().copy(),
-                        state.broken_total.numpy().sum(), state.damage_sum.numpy().sum()))
+                        state.broken_total.numpy().sum(), state.damage_total()))
     a, b = results
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]) and a[2] == b[2]
     assert a[3] == pytest.approx(b[3], rel=1e-14)  # the same terms, summed per partition
@@ -117,7 +119,7 @@ def test_pairs_give_the_directed_forces():
         state.u.assign(u)
         eval_bond_forces(model, state, sim.solver.plan)
         results.append((state.acceleration(), state.broken_count.numpy().copy(), state.plastic_stretch.numpy().copy(),
-                        state.broken_total.numpy().sum(), state.damage_sum.numpy().sum()))
+                        state.broken_total.numpy().sum(), state.damage_total()))
     (a, broken, sp, total, dsum), (a2, broken2, sp2, total2, dsum2) = results
     assert broken.sum() > 0 and (sp[sp < 1e29] != 0).any()
     assert np.abs(a2 - a).max() <= 1e-5 * np.abs(a).max()

@@ -244,7 +244,7 @@ def crushing_run(device):
     forces = []
     for _ in range(300):
         sim.step()
-        forces.append(state.cylinder_force.numpy()[0, 0])
+        forces.append(state.cylinder_forces_N(sim.model, sim.dt_s)[0, 0])
     return np.array(forces), state.broken_count.numpy().sum(), state.u.numpy()
 
 

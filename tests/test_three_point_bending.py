@@ -186,7 +186,7 @@ def test_pin_force_is_the_sum_of_its_points_momentum_change(device):
         # Eq 15-16: F = -sum_k rho V (v_corrected - v_predicted) / dt over the pin's points, along
         # z (in x the symmetry plane also resets velocities, which is no contact force)
         expected = -(mass * (state.v.numpy() - predicted))[top].sum(axis=0) / cfg.time.dt_s
-        assert state.cylinder_force.numpy()[pin][2] == pytest.approx(expected[2], rel=1e-4, abs=1e-6)
+        assert state.cylinder_forces_N(model, sim.dt_s)[pin][2] == pytest.approx(expected[2], rel=1e-4, abs=1e-6)
     assert state.contacts.numpy()[pin] > 0
 
 

@@ -15,6 +15,7 @@ import warp as wp
 from .config import Scenario
 from .geometry import boundary_sets, lattice_points, start_center, unit
 from .errors import WarpPdError
+from .kernels.fixed_point import MAX_POINTS, push_quantum_kg_m
 from .kernels.neighbors import build_bond_list
 from .kernels.types import SCALARS, vec3_of
 from .surface import bond_factors
@@ -87,6 +88,7 @@ class Model:
     volume_m3: float
     density_kg_m3: float
     point_mass_kg: float
+    push_quantum_kg_m: float  # fixed-point quantum of the contact sums (kernels/fixed_point.py)
     x0: wp.array  # reference positions [m]
     x0_host: np.ndarray  # float64 copy [m]
     bond_partner: wp.array  # int32, slot k of point i at k * slot_stride + i * point_stride
@@ -206,6 +208,9 @@ def build_model(config: Scenario, device: str, timings: dict | None = None) -> M
     body, mat = config.body, config.material
     points = lattice_points(body)
     n = len(points)
+    if n > MAX_POINTS:
+        raise WarpPdError(f"{body.name}: {n:,} points; at most {MAX_POINTS:,} keep the damage sums exact "
+                          "(kernels/fixed_point.py)")
     dx = body.dx
     delta = body.horizon_ratio * dx
 
@@ -243,6 +248,7 @@ def build_model(config: Scenario, device: str, timings: dict | None = None) -> M
         device=str(wp.get_device(device)), body_name=body.name, scalar=scalar, n_points=n, dx_m=dx,
         horizon_m=delta, volume_m3=volume, density_kg_m3=mat.density_kg_m3,
         point_mass_kg=mat.density_kg_m3 * volume,
+        push_quantum_kg_m=push_quantum_kg_m(n, mat.density_kg_m3 * volume, max(cylinders.radius_m, default=0.0)),
         x0=wp.array(x0_np, dtype=vec3_of(scalar), device=device), x0_host=points,
         bond_partner=partner, slot_stride=slot_stride, point_stride=point_stride,
         bond_count=count, max_bonds=max_bonds, n_bonds=n_bonds,

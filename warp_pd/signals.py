@@ -1,10 +1,13 @@
-"""SIGTERM and SIGINT during a run: note them, let the loop finish its step, checkpoint, and
-stop. A second Ctrl-C stops at once."""
+"""SIGTERM, SIGINT and SIGHUP (a closed terminal) during a run: note them, let the loop
+finish its step, checkpoint, and stop. A second Ctrl-C stops at once."""
 
 from __future__ import annotations
 
 import signal
 import threading
+
+
+STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGINT", "SIGHUP") if hasattr(signal, name))
 
 
 class StopRequest:
@@ -23,7 +26,7 @@ class StopRequest:
 
     def __enter__(self):
         if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGTERM, signal.SIGINT):
+            for sig in STOP_SIGNALS:
                 self._old[sig] = signal.signal(sig, self._handle)
         return self
 

@@ -73,7 +73,7 @@ class Solver:
             output.record(m, state, plan, self.record_every, first)  # row n's extra columns, from u(n)
         advance(m, state, dt_s, self.record_every)  # oscillator to u_s(n+1) under F(n); row n; cylinders to t(n+1)
         integrate(m, state, plan.lanes, dt_s)  # v(n+1/2), u(n+1)
-        relocate_into_cylinders(m, state, dt_s, plan.deterministic)  # contact at t(n+1): F(n+1)
+        relocate_into_cylinders(m, state, dt_s)  # contact at t(n+1): F(n+1)
         if contact:
             check_skin(m, state)  # flag a rebuild of the pair list for the next step
 

@@ -14,6 +14,7 @@ import warp as wp
 
 from .kernels.launch import LaunchPlan
 from .kernels.short_range import PairList, new_pair_list
+from .kernels.fixed_point import DAMAGE_ONE
 from .kernels.types import BROKEN_BELOW
 from .model import Model
 
@@ -26,13 +27,15 @@ class State:
     bond_alive: wp.array | None  # uint8 per bond slot, 1 while intact (damage without plasticity)
     plastic_stretch: wp.array | None  # s_p per bond slot [-]; BROKEN_STRETCH marks a broken bond
     broken_count: wp.array | None  # broken bonds per point [-]
-    broken_total: wp.array  # int32 per bond-force partition, directed bonds broken so far
-    damage_sum: wp.array  # float64 per partition, sum over points of the damage index (Eq 9)
+    broken_total: wp.array  # int64 per bond-force partition, directed bonds broken so far
+    damage_sum: wp.array  # int64 per partition, sum over points of the damage index (Eq 9) in 2^-32
+    # (fixed point: kernels/fixed_point.py)
     step: wp.array  # int32[1], steps taken
     nonfinite: wp.array  # int32[1], set when a displacement became NaN or inf
     sdof_state: wp.array  # float64[2], oscillator u(n-1), u(n) [m]
     cylinder_center: wp.array  # vec3d per cylinder, axis point at the current time level [m]
-    cylinder_force: wp.array  # vec3d per cylinder, contact force of the last relocation [N]
+    cylinder_push: wp.array  # int64, 3 per cylinder: F dt^2 of the last relocation in the model's
+    # push quanta (fixed point, kernels/fixed_point.py); cylinder_forces_N() decodes it
     contacts: wp.array  # int32 per cylinder, points relocated in the last step
     history: wp.array  # float64 ring of time-series rows (kernels/structure.py: RowLayout)
     # Contact candidates of the short-range contact (None when off): derived from u, so neither
@@ -55,6 +58,15 @@ class State:
         for part in lanes[1:]:  # in the integrator's order, so the sum is the same to the last bit
             total += part
         return total
+
+    def cylinder_forces_N(self, model: Model, dt_s: float) -> np.ndarray:
+        """Each cylinder's contact force of the last relocation, (count, 3) [N] (host copy)."""
+        push = self.cylinder_push.numpy().reshape(-1, 3).astype(np.float64)
+        return push * (model.push_quantum_kg_m / (dt_s * dt_s))
+
+    def damage_total(self) -> float:
+        """Sum over the points of the damage index (Eq 9) [-] (host copy)."""
+        return float(self.damage_sum.numpy().sum()) / DAMAGE_ONE
 
     def intact(self) -> np.ndarray | None:
         """Per bond slot, True while the bond holds (host copy); None for an elastic material
@@ -93,13 +105,13 @@ def new_state(model: Model, plan: LaunchPlan, history_rows: int, history_columns
         bond_alive=wp.ones(slots, dtype=wp.uint8, device=d) if model.damage and not model.broken_in_stretch else None,
         plastic_stretch=wp.zeros(slots, dtype=model.scalar, device=d) if model.plastic else None,
         broken_count=wp.zeros(n, dtype=wp.int32, device=d) if model.damage else None,
-        broken_total=wp.zeros(plan.partitions, dtype=wp.int32, device=d),
-        damage_sum=wp.zeros(plan.partitions, dtype=wp.float64, device=d),
+        broken_total=wp.zeros(plan.partitions, dtype=wp.int64, device=d),
+        damage_sum=wp.zeros(plan.partitions, dtype=wp.int64, device=d),
         step=wp.zeros(1, dtype=wp.int32, device=d),
         nonfinite=wp.zeros(1, dtype=wp.int32, device=d),
         sdof_state=wp.zeros(2, dtype=wp.float64, device=d),
         cylinder_center=wp.array(center, dtype=wp.vec3d, device=d),
-        cylinder_force=wp.zeros(nb, dtype=wp.vec3d, device=d),
+        cylinder_push=wp.zeros(3 * nb, dtype=wp.int64, device=d),
         contacts=wp.zeros(nb, dtype=wp.int32, device=d),
         history=wp.zeros((max(history_rows, 1), history_columns), dtype=wp.float64, device=d),
         pairs=(new_pair_list(n, model.scalar, model.short_range.list_radius_m, model.short_range.capacity, d)

@@ -17,6 +17,7 @@ import h5py
 import numpy as np
 
 from ..errors import WarpPdError
+from ..kernels.fixed_point import DAMAGE_ONE
 from ..kernels.types import BROKEN_STRETCH
 
 if TYPE_CHECKING:
@@ -34,7 +35,7 @@ def write_checkpoint(run_dir: Path, arrays: dict[str, np.ndarray], attrs: dict,
     attrs atomically as RUN_DIR/checkpoint.h5."""
     run_dir = Path(run_dir)
     tmp = run_dir / (CHECKPOINT + ".tmp")
-    with h5py.File(tmp, "w") as f:
+    with h5py.File(tmp, "w", libver=("v110", "v110")) as f:  # HDF5 1.10 tools read it
         for key, value in attrs.items():
             f.attrs[key] = value
         for group_name, content in (("state", arrays), ("series", series)):
@@ -125,11 +126,25 @@ def fold_counters(arrays: dict, plan: LaunchPlan) -> dict:
     """The broken-bond and damage counters of a checkpoint, one per band or range of the device
     that wrote it, as this plan's slots: the totals in the first."""
     out = dict(arrays)
-    for name, dtype in (("broken_total", np.int32), ("damage_sum", np.float64)):
+    for name in ("broken_total", "damage_sum"):
         if name in out and np.asarray(out[name]).shape != (plan.partitions,):
-            folded = np.zeros(plan.partitions, dtype=dtype)
-            folded[0] = np.asarray(out[name]).sum()
+            folded = np.zeros(plan.partitions, dtype=np.int64)
+            folded[0] = np.asarray(out[name], dtype=np.int64).sum()
             out[name] = folded
+    return out
+
+
+def adopt_fixed_point(arrays: dict, model: Model, dt_s: float) -> dict:
+    """A checkpoint written when the contact force and the damage sums were float64: the same
+    values in this model's fixed point (kernels/fixed_point.py), counters as int64."""
+    out = dict(arrays)
+    if "cylinder_force" in out:
+        force = np.asarray(out.pop("cylinder_force"), dtype=np.float64).reshape(-1)
+        out["cylinder_push"] = np.rint(force * dt_s**2 / model.push_quantum_kg_m).astype(np.int64)
+    if "damage_sum" in out and np.asarray(out["damage_sum"]).dtype.kind == "f":
+        out["damage_sum"] = np.rint(np.asarray(out["damage_sum"]) * DAMAGE_ONE).astype(np.int64)
+    if "broken_total" in out:
+        out["broken_total"] = np.asarray(out["broken_total"], dtype=np.int64)
     return out
 
 
@@ -137,10 +152,10 @@ def fold_counters(arrays: dict, plan: LaunchPlan) -> dict:
 RENAMED = {"body_center": "cylinder_center", "body_force": "cylinder_force"}
 
 
-def fit_checkpoint(arrays: dict, attrs: dict, model: Model, plan: LaunchPlan) -> dict:
-    """A checkpoint's state arrays as `model` stores them under `plan`, whichever device and
-    version wrote them: current names, bond slots in this device's layout, broken flags where
-    this model keeps them, the counters in this plan's slots."""
-    arrays = {RENAMED.get(k, k): v for k, v in arrays.items()}
+def fit_checkpoint(arrays: dict, attrs: dict, model: Model, plan: LaunchPlan, dt_s: float) -> dict:
+    """A checkpoint's state arrays as `model` stores them under `plan` at time step `dt_s` [s],
+    whichever device and version wrote them: current names, fixed-point sums, bond slots in this
+    device's layout, broken flags where this model keeps them, the counters in this plan's slots."""
+    arrays = adopt_fixed_point({RENAMED.get(k, k): v for k, v in arrays.items()}, model, dt_s)
     saved = (int(attrs.get("slot_stride", model.slot_stride)), int(attrs.get("point_stride", model.point_stride)))
     return fold_counters(adopt_broken_flags(rearrange_bond_slots(arrays, saved, model), model), plan)
