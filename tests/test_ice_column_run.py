@@ -41,7 +41,7 @@ def test_short_run_writes_every_output(runs, device):
         assert len(t) == 300 and np.allclose(np.diff(t), 1e-4)
         for name in ["structure/force", "structure/u", "structure/v", "structure/a", "ice/damage_mean",
                      "ice/broken_bonds"]:
-            assert f[name].shape == (300,) and "unit" in f[name].attrs
+            assert f[name].shape == (300,) and "units" in f[name].attrs
         assert f["structure/force"][:].max() == pytest.approx(on_disk["F_max_N"])
         assert "[cylinders.structure]" in f.attrs["scenario_toml"]
         assert f.attrs["dt_stable_s"] == pytest.approx(on_disk["dt_stable_s"])

@@ -7,9 +7,12 @@ from __future__ import annotations
 
 import math
 import tomllib
+from collections.abc import MutableMapping
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
+
+import tomlkit
 
 from .errors import ConfigError
 from .schema import (all_positive, in_range, non_negative, nonzero_vector, parse, positive,
@@ -284,8 +287,8 @@ class Numerics:
     cpu_threads: int = spec("threads sharing the bond forces on the CPU; 0 for one per core", 0,
                             check=non_negative)
     deterministic: bool = spec(
-        "CUDA: add the contact forces (and damage sums) in Warp's deterministic mode, so repeated runs are "
-        "bit-identical; the CPU always is", False)
+        "CUDA: add the energy series' sums (output.energy_series) in Warp's deterministic mode; the step "
+        "itself is bit-identical run to run on every device (fixed-point contact and damage sums)", False)
     bond_evaluation: str = spec(
         "'pairs': each bond evaluated once for both ends (CPU only, half the arithmetic); 'directed': "
         "once from each end (any device); 'auto': pairs on the CPU, directed on CUDA", "auto",
@@ -431,27 +434,23 @@ def apply_overrides(table: dict, overrides: list[str]) -> dict:
     return table
 
 
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    return repr(v)
-
-
-def dump_toml(table: dict, prefix: str = "") -> str:
-    """TOML text of a table of scalars, arrays and sub-tables (what scenario files hold)."""
-    scalars = [f"{k} = {_toml_value(v)}\n" for k, v in table.items() if not isinstance(v, dict)]
-    out = ("".join(scalars) if scalars else "")
-    for k, v in table.items():
-        if isinstance(v, dict):
-            name = f"{prefix}.{k}" if prefix else k
-            body = dump_toml(v, name)
-            has_scalars = any(not isinstance(x, dict) for x in v.values())
-            out += (f"\n[{name}]\n" if has_scalars or not v else "") + body
-    return out
+def override_text(text: str, source: str, overrides: list[str]) -> str:
+    """The scenario's TOML text with the overrides written into it by a TOML editor (tomlkit),
+    so that comments, layout and every string form survive; a comment line says where it
+    came from."""
+    doc = tomlkit.parse(text)
+    for item in overrides:
+        keys, value = parse_override(item)
+        node = doc
+        for k in keys[:-1]:
+            if k not in node:
+                node[k] = tomlkit.table()
+            node = node[k]
+            if not isinstance(node, MutableMapping):
+                raise ConfigError(".".join(keys), f"`{k}` is not a table")
+        node[keys[-1]] = value
+    origin = f"{source} with --set " + " --set ".join(overrides)
+    return "# " + origin.encode("unicode_escape").decode("ascii") + "\n" + tomlkit.dumps(doc)
 
 
 def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> LoadedScenario:
@@ -479,6 +478,6 @@ def load_scenario_text(text: str, source: str, overrides: list[str] | None = Non
         raise ConfigError("scenario", f"{source} is not valid TOML: {e}") from None
     if overrides:
         table = apply_overrides(table, overrides)
-        text = f"# {source} with --set {' --set '.join(overrides)}\n" + dump_toml(table)
+        text = override_text(text, source, overrides)
     config = parse(Scenario, table)
     return LoadedScenario(config=config, text=text, source=source)

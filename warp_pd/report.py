@@ -22,7 +22,14 @@ from .state import State
 
 
 def versions() -> dict:
-    return {"warp_pd_version": __version__, "warp_version": wp.config.version}
+    """The software a run's numbers came from."""
+    import platform
+
+    import h5py
+
+    return {"warp_pd_version": __version__, "warp_version": wp.config.version,
+            "python_version": platform.python_version(), "numpy_version": np.__version__,
+            "h5py_version": h5py.__version__, "hdf5_version": h5py.version.hdf5_version}
 
 
 def estimate_step_time(stepper: Stepper, budget_s: float = 0.5) -> float:
@@ -77,10 +84,9 @@ def run_summary(config: Scenario, model: Model, state: State, record: SeriesReco
     body, dt = config.body.name, config.time.dt_s
     t = cols["time"]
     name = config.structure_name
-    zeros = np.zeros(len(t))
-    force = cols[f"{name}/force"] if name is not None else zeros
+    force = cols[f"{name}/force"] if name is not None else np.zeros(len(t))
     speed = config.cylinders[name].speed_m_s if name is not None else 0.0
-    u, v, a = (cols.get(f"{name}/{k}", zeros) for k in "uva")
+    u, v, a = (cols.get(f"{name}/{k}") for k in "uva")  # None where the structure is rigid
     summary = load_statistics(t, force, u, v, a, speed)
     f = config.failure
     if f is not None:
@@ -102,7 +108,7 @@ def run_summary(config: Scenario, model: Model, state: State, record: SeriesReco
         "dt_stable_sdof_s": steps.sdof_s if math.isfinite(steps.sdof_s) else None,
         "particles": model.n_points,
         "bonds": model.n_bonds // 2,
-        "broken_bonds": float(broken[-1]) if len(t) else 0.0,
+        "broken_bonds": int(round(float(broken[-1]))) if len(t) else 0,
         "damage_mean": float(damage[-1]) if len(t) else 0.0,
         "compressive_failure": config.material.compressive_failure,
         "broken_bond_compression": config.material.broken_bond_compression,

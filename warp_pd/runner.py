@@ -5,6 +5,7 @@ host touches the device only there."""
 from __future__ import annotations
 
 import datetime as _dt
+import shlex
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -88,6 +89,7 @@ class Run:
 
     def __init__(self, loaded: LoadedScenario, options: RunOptions):
         self.loaded, self.options = loaded, options
+        self.started_at = _dt.datetime.now().isoformat(timespec="seconds")
         self.config = config = loaded.config
         self.device = resolve_device(options.device)
         check_cylinder_advance(config)
@@ -109,9 +111,10 @@ class Run:
         st = self.steps
         return {
             "scenario_toml": self.loaded.text, "scenario_source": self.loaded.source,
-            "device": self.model.device, "dt_s": self.dt_s, "dt_stable_s": st.sharp_s,
+            "device": self.model.device, "device_name": wp.get_device(self.model.device).name,
+            "command_line": shlex.join(sys.argv), "dt_s": self.dt_s, "dt_stable_s": st.sharp_s,
             "dt_stable_eq20_s": st.eq20_s, "dt_stable_sdof_s": st.sdof_s,
-            "started_at": _dt.datetime.now().isoformat(timespec="seconds"), **versions(),
+            "started_at": self.started_at, **versions(),
         }
 
     def _snapshot_writer(self, out: Path, start_index: int = 0):
@@ -172,7 +175,7 @@ class Run:
                       attrs: dict) -> dict:
         """Go on with a run from a checkpoint (its state arrays, time series and attributes) to
         its planned end."""
-        arrays = fit_checkpoint(arrays, attrs, self.model, self.solver.plan)
+        arrays = fit_checkpoint(arrays, attrs, self.model, self.solver.plan, self.dt_s)
         for name, arr in self.state.saved_arrays().items():
             if name not in arrays or arrays[name].shape != arr.numpy().shape:
                 raise WarpPdError(f"the checkpoint's {name} does not fit this model; was the scenario changed?")
@@ -211,7 +214,9 @@ class Run:
             wp.synchronize_device(self.model.device)
             summary = run_summary(self.config, self.model, self.state, record, self.steps, span.done,
                                   clock.total_s(), self.timings["neighbor_build_s"], str(out))
-            writer.set_attrs(finished=True, wall_s=summary["wall_s"])
+            summary.update(scenario=self.config.scenario.name, scenario_source=self.loaded.source,
+                           started_at=self.started_at, finished_at=_dt.datetime.now().isoformat(timespec="seconds"))
+            writer.set_attrs(finished=1, wall_s=summary["wall_s"], finished_at=summary["finished_at"])
         except Interrupted:
             raise
         except BaseException:

@@ -10,9 +10,11 @@ not run again; a case that fails is recorded with its error and the others go on
 from __future__ import annotations
 
 import csv
+import datetime as _dt
 import itertools
 import json
 import os
+import shlex
 import shutil
 import sys
 import time
@@ -346,19 +348,59 @@ def write_csv(path: Path, records: list[dict], cols: list[str]) -> None:
     os.replace(tmp, path)
 
 
+# Units by the suffix of a column's name (longest first), as the summary names its keys.
+SUFFIX_UNITS = (("_J_m3", "J/m^3"), ("_m_s2", "m/s^2"), ("_J_m2", "J/m^2"), ("_m_s", "m/s"), ("_kg_m3", "kg/m^3"),
+                ("_N_m", "N/m"), ("_Pa", "Pa"), ("_Hz", "Hz"), ("_m3", "m^3"), ("_kg", "kg"), ("_J", "J"),
+                ("_N", "N"), ("_m", "m"), ("_s", "s"))
+
+
+def column_units(name: str) -> str:
+    """The unit of a sweep column from its name's suffix; "1" for counts and ratios."""
+    leaf = name.rsplit(".", 1)[-1]
+    return next((unit for suffix, unit in SUFFIX_UNITS if leaf.endswith(suffix)), "1")
+
+
+def numeric_column(values: list) -> np.ndarray | None:
+    """A column's values as numbers (swept values are kept as their TOML text, "0.3" or "4"),
+    integers where all are whole and none missing; None if any value is not a number."""
+    parsed = []
+    for v in values:
+        if isinstance(v, str) and v != "":
+            v = parse_override(f"v={v}")[1]
+        if v is None or v == "":
+            parsed.append(None)
+        elif isinstance(v, (int, float)) and not isinstance(v, bool):
+            parsed.append(v)
+        else:
+            return None
+    if not any(v is not None for v in parsed):
+        return None
+    if all(isinstance(v, int) for v in parsed):
+        return np.array(parsed, dtype=np.int64)
+    return np.array([np.nan if v is None else float(v) for v in parsed])
+
+
 def write_tables(out: Path, records: list[dict]) -> None:
-    """sweep.csv and sweep.h5 (one dataset per column), each written to a temporary file and
-    renamed, so a kill mid-sweep leaves the last complete table."""
+    """sweep.csv and sweep.h5 (one dataset per column: numbers as numbers with `units`, text as
+    strings; the software's versions and the command line as file attributes), each written to
+    a temporary file and renamed, so a kill mid-sweep leaves the last complete table."""
     cols = columns_of(records)
     write_csv(out / "sweep.csv", records, cols)
     import h5py
 
+    from .report import versions
+
     tmp = out / "sweep.h5.tmp"
-    with h5py.File(tmp, "w") as f:
+    with h5py.File(tmp, "w", libver=("v110", "v110")) as f:
+        for key, value in {**versions(), "command_line": shlex.join(sys.argv),
+                           "written_at": _dt.datetime.now().isoformat(timespec="seconds")}.items():
+            f.attrs[key] = value
         for k in cols:
             vals = [rec.get(k) for rec in records]
-            if all(isinstance(v, (int, float)) or v is None for v in vals) and any(v is not None for v in vals):
-                f[k] = np.array([np.nan if v is None else float(v) for v in vals])
+            numbers = numeric_column(vals)
+            if numbers is not None:
+                f[k] = numbers
+                f[k].attrs["units"] = column_units(k)
             else:
                 f[k] = np.array(["" if v is None else str(v) for v in vals], dtype=h5py.string_dtype())
     os.replace(tmp, out / "sweep.h5")

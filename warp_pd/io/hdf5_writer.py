@@ -1,5 +1,10 @@
 """results.h5: the time series of a run, appended as it goes.
 
+The file keeps to HDF5 1.10's format (libver bounds v110), so that the HDF5 tools of older
+distributions read it: SWMR needs no newer one. Each dataset has `units` (the CF and xarray
+name) and `description`; `time` is a dimension scale attached to every other series; counts
+(broken bonds, relocated points) are integers.
+
 Each flush opens the file, appends in SWMR mode (single writer, multiple readers: the file
 stays consistent at every point of the write) and closes it again. Between flushes the file
 is closed and clean, so a run killed then leaves a results.h5 that any HDF5 reader opens,
@@ -17,12 +22,20 @@ import h5py
 import numpy as np
 
 
+LIBVER = ("v110", "v110")
+INTEGER_SERIES = ("/broken_bonds", "/contacts")  # dataset names ending so hold counts
+
+
 def open_results(path):
     """Open a results.h5 for reading, also one whose writer was killed during a flush."""
     try:
         return h5py.File(path, "r")
     except OSError:
-        return h5py.File(path, "r", libver="latest", swmr=True)
+        return h5py.File(path, "r", swmr=True)
+
+
+def is_count(name: str) -> bool:
+    return name.endswith(INTEGER_SERIES)
 
 
 class SeriesWriter:
@@ -33,34 +46,44 @@ class SeriesWriter:
         given: a resumed run rewrites results.h5 from its checkpoint this way."""
         self.path = path
         tmp = Path(str(path) + ".tmp")
-        with h5py.File(tmp, "w", libver="latest") as f:
+        with h5py.File(tmp, "w", libver=LIBVER) as f:
             for key, value in attrs.items():
                 f.attrs[key] = value
             for name, (unit, doc) in units.items():
                 self._create(f, name, unit, doc)
                 if initial is not None:
                     f[name].resize((len(initial[name]),))
-                    f[name][:] = initial[name]
+                    f[name][:] = self._values(name, initial[name])
+            if "time" in f:
+                f["time"].make_scale("time")
+                for name in units:
+                    if name != "time":
+                        f[name].dims[0].attach_scale(f["time"])
         os.replace(tmp, path)
 
     @staticmethod
+    def _values(name, values):
+        return np.rint(values).astype(np.int64) if is_count(name) else values
+
+    @staticmethod
     def _create(f, name, unit, doc):
-        ds = f.create_dataset(name, shape=(0,), maxshape=(None,), dtype="f8", chunks=(4096,))
-        ds.attrs["unit"] = unit
+        dtype = "i8" if is_count(name) else "f8"
+        ds = f.create_dataset(name, shape=(0,), maxshape=(None,), dtype=dtype, chunks=(4096,))
+        ds.attrs["units"] = unit
         ds.attrs["description"] = doc
 
     def append(self, columns: dict[str, np.ndarray]) -> None:
         """Append equal-length columns keyed like the datasets."""
-        with h5py.File(self.path, "a", libver="latest") as f:
+        with h5py.File(self.path, "a", libver=LIBVER) as f:
             f.swmr_mode = True
             for name, values in columns.items():
                 ds = f[name]
                 n = ds.shape[0]
                 ds.resize((n + len(values),))
-                ds[n:] = values
+                ds[n:] = self._values(name, values)
             f.flush()
 
     def set_attrs(self, **attrs) -> None:
-        with h5py.File(self.path, "a", libver="latest") as f:
+        with h5py.File(self.path, "a", libver=LIBVER) as f:
             for k, v in attrs.items():
                 f.attrs[k] = v

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 
@@ -15,7 +16,10 @@ def load_statistics(time_s, force_N, u_m, v_m_s, a_m_s2, speed_m_s: float) -> di
     """Statistics over the window from the first contact to the end of the run.
 
     The start of the run, before the structure touches the ice, carries no load and would only
-    dilute the means; every mean is a plain average over the recorded steps of the window.
+    dilute the means; every mean is a plain average over the recorded steps of the window. A
+    statistic that does not apply is None: the oscillator's (u, v, a given as None) where the
+    structure is rigid, every mean over a window that never began. A run that never touched
+    the structure had zero load: its F_max and F_mean are 0.
     """
     force = np.asarray(force_N)
     touching = np.flatnonzero(force != 0.0)
@@ -24,18 +28,18 @@ def load_statistics(time_s, force_N, u_m, v_m_s, a_m_s2, speed_m_s: float) -> di
     has = start < len(force)
 
     def stat(fn, values):
-        return float(fn(np.asarray(values)[window])) if has else 0.0
+        return float(fn(np.asarray(values)[window])) if has and values is not None else None
 
     mean_abs_v = stat(lambda x: np.mean(np.abs(x)), v_m_s)
     loaded = force[window]
     return {
-        "F_max_N": stat(np.max, force),
-        "F_mean_N": stat(np.mean, force),
+        "F_max_N": stat(np.max, force) if has else 0.0,
+        "F_mean_N": stat(np.mean, force) if has else 0.0,
         "u_max_m": stat(np.max, u_m),
         "u_mean_m": stat(np.mean, u_m),
         "a_max_m_s2": stat(lambda x: np.max(np.abs(x)), a_m_s2),
         "v_mean_abs_m_s": mean_abs_v,
-        "velocity_coefficient": mean_abs_v / speed_m_s if speed_m_s > 0 else 0.0,
+        "velocity_coefficient": mean_abs_v / speed_m_s if mean_abs_v is not None and speed_m_s > 0 else None,
         "t_first_contact_s": float(time_s[start]) if has else None,
         "stats_window_s": float(time_s[-1] - time_s[start]) if has else 0.0,
         "unloaded_share": float(np.mean(loaded == 0.0)) if has else None,
@@ -68,13 +72,32 @@ def crushing_energy(work_J: float, kinetic_J: float, strain_J: float, swept_volu
             "dissipated_per_swept_volume_J_m3": (work_J - kinetic_J - strain_J) / swept_volume_m3}
 
 
+def json_ready(value):
+    """`value` as strict JSON takes it: non-finite floats (an infinite stable step, a NaN) as
+    null, numpy scalars as Python numbers (integers stay integers), tuples as lists."""
+    if isinstance(value, dict):
+        return {str(k): json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_ready(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if math.isfinite(value) else None
+    return value
+
+
 def write_json_atomic(path: Path, data: dict) -> None:
+    """Strict JSON (no NaN or Infinity), written to a temporary file and renamed."""
     tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=False) + "\n")
+    tmp.write_text(json.dumps(json_ready(data), indent=2, sort_keys=False, allow_nan=False) + "\n")
     os.replace(tmp, path)
 
 
 def _fmt(v) -> str:
+    if v is None:
+        return "-"
     if isinstance(v, float):
         return f"{v:.6g}"
     return str(v)
