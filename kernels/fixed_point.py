@@ -13,8 +13,8 @@ order: each term is rounded once to a quantum, then the sum is exact.
   q = n m R_max / 2^62 the sum over every point of the body stays below 2^62, whatever the
   scene: no overflow is possible. Each term is off by at most q / 2, so a force summed over
   k relocated points is within k q / (2 dt^2) of the float64 sum: for the paper's ice case
-  (24,300 points of 0.60 kg, R = 0.8 m, dt = 1e-4 s) 0.00024 N per point, 1e-10 of the
-  largest force one point can exert.
+  (24,300 points of 0.60 kg, R = 1.0 m, dt = 1e-4 s) 1.6e-7 N per point, 3e-15 of the
+  largest force one point can exert (m R / dt^2 = 6e7 N).
 """
 
 import warp as wp

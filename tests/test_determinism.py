@@ -52,7 +52,7 @@ def test_fixed_point_bounds():
     within count / 2 quanta of 2^32."""
     from warp_pd.kernels.fixed_point import DAMAGE_ONE, MAX_POINTS, push_quantum_kg_m
 
-    n, m, r = 24_300, 0.6, 0.8
+    n, m, r = 24_300, 0.6, 1.0
     q = push_quantum_kg_m(n, m, r)
     assert n * m * r / q == pytest.approx(2.0**62, rel=1e-12) and 2.0**62 < 2.0**63 - 1
     for count in (1, 7, 118, 122, 980):
