@@ -215,3 +215,30 @@ def test_old_array_names_are_renamed_on_resume():
     # float64 sums become fixed point: F dt^2 / q, and the damage sum in 2^-32
     assert out["cylinder_push"].tolist() == [20, 0, -5] and out["cylinder_push"].dtype == np.int64
     assert out["damage_sum"].tolist() == [3 * 2**30] and out["broken_total"].dtype == np.int64
+
+
+@pytest.mark.skipif(DEVICES[0] != "cpu", reason="bit-identical resume is checked on the CPU")
+def test_a_stopped_sweep_keeps_its_rows_and_goes_on(reference):
+    """SIGTERM to a sweep stops the whole sweep (exit 3, the command that goes on), not just the
+    running case; the rerun finishes it, each case the same as an uninterrupted run."""
+    root = reference[0]
+    out = root / "sweep"
+    args = ["sweep", str(root / "scene.toml"), "--grid", "cylinders.structure.speed_m_s=0.5,0.5000001",
+            "--out", str(out)]
+    proc = subprocess.Popen([sys.executable, "-m", "warp_pd.cli", *args, "--device", DEVICES[0]],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while time.time() < deadline and not list(out.glob("*/checkpoint.h5")):
+        time.sleep(0.05)
+    time.sleep(0.5)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=120) == 3
+    err = proc.stderr.read()
+    assert "go on with:" in err and "Traceback" not in err
+    rows = (out / "sweep.csv").read_text().splitlines()[1:] if (out / "sweep.csv").exists() else []
+    assert len(rows) < 2  # it stopped: not every case ran
+    again = subprocess.run([sys.executable, "-m", "warp_pd.cli", *args, "--device", DEVICES[0]],
+                           capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr
+    first = sorted(p for p in out.iterdir() if p.is_dir())[0]
+    assert_same_run(first, reference)

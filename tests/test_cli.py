@@ -60,10 +60,16 @@ def test_bad_input_is_refused_cleanly(tmp_path, edit, field):
     assert result.returncode == 2, result.stderr
     assert field in result.stderr
     assert "Traceback" not in result.stderr
-    # one message (Warp itself may add a line about a missing CUDA driver)
-    ours = [line for line in result.stderr.splitlines() if not line.startswith("Warp CUDA warning")]
-    assert len(ours) == 1 and ours[0].startswith("error: ")
+    assert_one_line_refusal(result)
     assert not out.exists()
+
+
+def assert_one_line_refusal(result):
+    """Exit 2 and one line on stderr, ours: no traceback, no native notice from Warp about a
+    missing CUDA driver before it."""
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), result.stderr
 
 
 def test_missing_file_is_refused(tmp_path):
@@ -105,5 +111,42 @@ def test_unavailable_device_is_refused(tmp_path):
     path = tmp_path / "good.toml"
     path.write_text(GOOD)
     result = run_cli("scenario", str(path), "--device", "cuda", "--out", str(tmp_path / "run"))
-    assert result.returncode == 2 and "not available" in result.stderr and "Traceback" not in result.stderr
+    assert_one_line_refusal(result)
+    assert "not available" in result.stderr
     assert not (tmp_path / "run").exists()
+
+
+HELD = GOOD.replace("[time]", '[boundary]\nfixed_faces = ["z-"]\nfixed_layers = 3\n[time]')  # 3 layers: all held
+
+
+@pytest.mark.parametrize("command", ["scenario", "check"])
+@pytest.mark.parametrize("text, words", [
+    (HELD, "every point"),
+    (GOOD.replace("dt_s = 1.0e-5", "dt_s = 1.0e-3").replace("duration_s = 2.0e-4", "duration_s = 2.0e-3"),
+     "sharp stable limit"),
+])
+def test_check_refuses_what_a_run_refuses(tmp_path, command, text, words):
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    out = tmp_path / "run"
+    args = ["--out", str(out), "--quiet"] if command == "scenario" else []
+    result = run_cli(command, str(path), *args)
+    assert_one_line_refusal(result)
+    assert words in result.stderr and not out.exists()
+
+
+def test_an_out_that_is_a_file_is_refused_before_any_work(tmp_path):
+    path = tmp_path / "good.toml"
+    path.write_text(GOOD)
+    taken = tmp_path / "taken"
+    taken.write_text("someone's file")
+    for args in (["scenario", str(path), "--out", str(taken)],
+                 ["sweep", str(path), "--grid", "cylinders.structure.speed_m_s=0.4,0.5", "--out", str(taken)]):
+        result = run_cli(*args)
+        assert_one_line_refusal(result)
+        assert "is a file" in result.stderr and taken.read_text() == "someone's file"
+
+
+def test_a_cpu_command_prints_no_warp_notice(tmp_path):
+    result = run_cli("check", "bar")
+    assert result.returncode == 0 and "Warp" not in result.stderr, result.stderr

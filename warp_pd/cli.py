@@ -89,17 +89,26 @@ def scenarios():
 
 @app.command()
 def check(path: str = typer.Argument(..., help="built-in scenario name or path to a TOML file"),
-          set_: List[str] = typer.Option([], "--set", help="override a field: section.key=value")):
-    """Validate a scenario file without running it."""
+          set_: List[str] = typer.Option([], "--set", help="override a field: section.key=value"),
+          device: str = typer.Option("cpu", help="the device whose limits to check against (cpu, cuda or cuda:N)")):
+    """Validate a scenario without running it: its fields, and every refusal a run would make
+    before its first step (the lattice and its boundary, the cylinders, the stable time step)."""
     from .config import load_scenario
+    from .runner import Run, RunOptions
 
     try:
         loaded = load_scenario(path, list(set_))
+        with Run(loaded, RunOptions(device=device, quiet=True, dry_run=True)) as run:
+            steps, model = run.steps, run.model
     except WarpPdError as err:
         _fail(err)
     c = loaded.config
     typer.echo(f"{loaded.source}: valid ({c.scenario.name}: {c.body.shape[0]}x{c.body.shape[1]}x{c.body.shape[2]} "
-               f"points, dx = {c.body.dx:.4g} m, {c.time.duration_s:g} s at dt = {c.time.dt_s:g} s)")
+               f"= {model.n_points:,} points, {model.n_bonds // 2:,} bonds, dx = {c.body.dx:.4g} m, "
+               f"{c.time.duration_s:g} s at dt = {c.time.dt_s:g} s, {c.time.dt_s / steps.sharp_s:.2f} x the sharp "
+               f"stable limit {steps.sharp_s:.4g} s)")
+    for text in run.warnings:
+        typer.echo(f"warning: {text}", err=True)
 
 
 @app.command()
@@ -260,6 +269,9 @@ def fields():
 
 
 def main():
+    from .warp_start import quiet_warp
+
+    quiet_warp()  # before any command touches Warp: no banner, no no-driver notice
     try:
         app()
     except WarpPdError as err:  # pragma: no cover - commands catch their own

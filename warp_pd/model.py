@@ -229,6 +229,9 @@ def build_model(config: Scenario, device: str, timings: dict | None = None) -> M
     # constrained degree of freedom can only raise omega_max, so this errs on the safe side.
     full = set_mask.min(axis=1) > 0 if len(set_mask) else np.zeros(0, dtype=bool)
     held = np.zeros(len(points), dtype=bool) if not len(full) else (index >= 0) & full[np.maximum(index, 0)]
+    if held.all():
+        raise WarpPdError(f"every point of {body.name} is held by the boundary conditions ({len(points):,} of "
+                          f"{len(points):,}): nothing could move; hold fewer layers or faces")
     if (index >= 0).any():
         bc_index = wp.array(index, dtype=wp.int32, device=device)
         bc_velocity = wp.array(set_velocity, dtype=vec3_of(scalar), device=device)

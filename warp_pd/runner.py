@@ -22,6 +22,7 @@ from .io.summary import format_table, write_json_atomic
 from .model import build_model
 from .outputs import (Checkpoints, EnergyCheck, EnergySeries, FailureWatch, FiniteCheck, Operation,
                       PairCapacityCheck, SeriesFlush, Snapshots, Span, WallClock)
+from .paths import check_output_dir
 from .progress import Progress
 from .record import SeriesRecord
 from .report import cost_report, estimate_step_time, run_summary, versions
@@ -30,6 +31,7 @@ from .series import SeriesLayout
 from .signals import StopRequest
 from .solver import Solver, Stepper
 from .stability import StableSteps, check_cylinder_advance, check_time_step, stable_steps
+from .warp_start import find_device, quiet_warp  # noqa: F401 (quiet_warp: re-exported)
 
 
 @dataclass(frozen=True)
@@ -42,28 +44,17 @@ class RunOptions:
     checkpoint_every_s: float | None = None  # wall seconds; None: the scenario's output.checkpoint_every_s
 
 
-def quiet_warp() -> None:
-    """Keep Warp's start-up banner and per-module compile messages out of our report."""
-    wp.config.quiet = True
-    wp.config.log_level = wp.LOG_WARNING
-
-
 def resolve_device(name: str) -> str:
-    quiet_warp()
-    wp.init()
-    try:
-        device = wp.get_device(name)
-    except (RuntimeError, ValueError):
+    device = find_device(name)
+    if device is None:
         available = ", ".join(str(d) for d in wp.get_devices())
-        raise WarpPdError(f"device {name!r} is not available here (available: {available})") from None
+        raise WarpPdError(f"device {name!r} is not available here (available: {available})")
     return str(device)
 
 
 def _new_run_dir(config: Scenario, options: RunOptions) -> Path:
     if options.out_dir is not None:
-        out = Path(options.out_dir)
-        if out.exists() and any(out.iterdir()):
-            raise WarpPdError(f"output directory {out} exists and is not empty; choose another --out")
+        out = check_output_dir(Path(options.out_dir))
     else:
         stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
         out = options.runs_root / f"{config.scenario.name}-{stamp}"
@@ -248,6 +239,9 @@ class Run:
 
 
 def run_scenario(loaded: LoadedScenario, options: RunOptions) -> dict | None:
+    """A fresh run of `loaded`; its output directory is checked before the model is built."""
+    if options.out_dir is not None and not options.dry_run:
+        check_output_dir(Path(options.out_dir))
     with Run(loaded, options) as run:
         return run.execute()
 

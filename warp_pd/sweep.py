@@ -25,7 +25,9 @@ from pathlib import Path
 import numpy as np
 
 from .config import LoadedScenario, load_scenario, parse_override
-from .errors import ConfigError, WarpPdError
+from .errors import ConfigError, Interrupted, WarpPdError
+from .paths import check_output_dir
+from .signals import StopRequest
 
 # Grid keys that are not scenario fields: the ice thickness as whole lattice layers at the
 # scenario's spacing (the paper's 3, 4, 5, 6 layers), or in metres (rounded to whole layers);
@@ -215,6 +217,9 @@ def _sharing_cores(loaded: LoadedScenario, threads: int | None) -> LoadedScenari
 
 def run_case(task: Task) -> dict:
     """Run (or skip, or resume) one case; never raises: a failure is returned as a record."""
+    from .warp_start import quiet_warp
+
+    quiet_warp()  # a Dask worker starts Warp here: without the banner and the no-driver notice
     record = {"case": task.case.name, **{k: raw for k, raw in task.case.values}, "status": "", "error": ""}
     t0 = time.perf_counter()
     run_dir = Path(task.run_dir)
@@ -244,6 +249,8 @@ def run_case(task: Task) -> dict:
                 record["status"] = "ran"
         summary = json.loads(summary_path.read_text())
         record.update({k: summary.get(k) for k in SUMMARY_KEYS})
+    except Interrupted:  # a signal stops the whole sweep, not just this case
+        raise
     except Exception as err:  # a failed case must not stop the sweep
         record["status"] = "failed"
         record["error"] = f"{type(err).__name__}: {err}"
@@ -275,6 +282,7 @@ class Sweep:
 
     def run(self, say=print) -> list[dict]:
         tasks = self.tasks()
+        check_output_dir(self.out, "--out", must_be_empty=False)  # a sweep goes on in its folder
         self.out.mkdir(parents=True, exist_ok=True)
         self._write_description(tasks)
         records: dict[str, dict] = {}
@@ -287,16 +295,25 @@ class Sweep:
             say(f"[{len(records)}/{len(tasks)}] {rec['case']}: {rec['status']} "
                 f"({rec['case_wall_s']:.1f} s) {detail}")
 
-        if self.workers > 1 or self.scheduler:
-            self._run_dask(tasks, done)
-        else:
-            for task in tasks:
-                done(run_case(task))
+        with StopRequest() as stop:
+            try:
+                if self.workers > 1 or self.scheduler:
+                    self._run_dask(tasks, done, stop)
+                else:
+                    for task in tasks:
+                        if stop.raised:
+                            raise Interrupted(f"stopped by {stop.signal_name}")
+                        done(run_case(task))
+            except Interrupted as err:
+                first = str(err).splitlines()[0]
+                raise Interrupted(
+                    f"sweep stopped ({first}); {len(records)} of {len(tasks)} cases are in {self.out / 'sweep.csv'}, "
+                    f"the running case resumes from its checkpoint; go on with: {shlex.join(sys.argv)}") from None
         return [records[t.case.name] for t in tasks]
 
-    def _run_dask(self, tasks: list[Task], done) -> None:
+    def _run_dask(self, tasks: list[Task], done, stop: StopRequest) -> None:
         try:
-            from dask.distributed import Client, LocalCluster, as_completed
+            from dask.distributed import Client, LocalCluster, wait
         except ImportError:
             raise WarpPdError("--workers/--scheduler need dask.distributed: pip install 'dask[distributed]'") from None
         cluster = None
@@ -307,9 +324,17 @@ class Sweep:
                                    dashboard_address=None)
             client = Client(cluster)
         try:
-            futures = client.map(run_case, tasks, pure=False)
-            for fut in as_completed(futures):
-                done(fut.result())
+            pending = set(client.map(run_case, tasks, pure=False))
+            while pending:
+                try:
+                    finished, pending = wait(pending, timeout=0.5, return_when="FIRST_COMPLETED")
+                except TimeoutError:  # none finished in this half second: look at the signals
+                    finished = set()
+                for fut in finished:
+                    done(fut.result())
+                if stop.raised:  # the running cases restart from their last wall-clock checkpoint
+                    client.cancel(list(pending))
+                    raise Interrupted(f"stopped by {stop.signal_name}")
         finally:
             client.close()
             if cluster is not None:
