@@ -46,14 +46,32 @@ def test_short_run_writes_every_output(runs, device):
         assert "[cylinders.structure]" in f.attrs["scenario_toml"]
         assert f.attrs["dt_stable_s"] == pytest.approx(on_disk["dt_stable_s"])
     if vtk_writer.available():
-        import pyvista
+        check_paraview_series(f"{out}/snapshots", [0.0, 0.01, 0.02, 0.03], on_disk["particles"])
 
-        pvd = open(f"{out}/snapshots/series.pvd").read()
-        assert pvd.count("<DataSet") == 2 * 4  # ice and cylinder at t = 0, 0.01, 0.02, 0.03 s
-        cloud = pyvista.read(f"{out}/snapshots/ice_000003.vtp")
-        assert cloud.n_points == 24300
-        for field in ["displacement_m", "velocity_m_s", "damage", "broken_bonds"]:
-            assert field in cloud.point_data
+
+def check_paraview_series(directory, times, n_points):
+    """What ParaView shows on opening series.pvd: one multiblock per time with blocks named
+    `ice` and `structure`, `damage` the active scalar, each file's TimeValue its time, the
+    cylinder as long as the sheet is thick (0.26 m along its z axis) and centred on it."""
+    import pyvista
+
+    reader = pyvista.PVDReader(f"{directory}/series.pvd")
+    assert reader.time_values == pytest.approx(times)
+    for t in (times[0], times[-1]):
+        reader.set_active_time_value(t)
+        step = reader.read()[0]
+        assert step.keys() == ["ice", "structure"]
+        ice, structure = step["ice"], step["structure"]
+        assert ice.n_points == n_points and ice.active_scalars_name == "damage"
+        for field in ["displacement_m", "velocity_m_s", "damage", "broken_bonds", "reference_position_m",
+                      "point_id", "strain_energy_density_J_m3", "plastic_stretch_mean"]:
+            assert field in ice.point_data, field
+        # the held faces x-, y-, y+ are marked (a scene that holds nothing has no such field)
+        assert 0 < ice.point_data["held"].sum() < n_points
+        for block in (ice, structure):
+            assert block.field_data["TimeValue"][0] == pytest.approx(t)
+        z_lo, z_hi = structure.bounds[4], structure.bounds[5]
+        assert z_hi - z_lo == pytest.approx(0.26, rel=1e-6) and 0.5 * (z_lo + z_hi) == pytest.approx(0.13, rel=1e-6)
 
 
 def test_cpu_and_cuda_agree(runs):

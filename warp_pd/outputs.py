@@ -22,6 +22,7 @@ from .errors import InstabilityDetected, WarpPdError
 from .failure import failed, smooth, window_rows
 from .io.checkpoint import write_checkpoint
 from .kernels.energy import energy_ranges, kinetic_energy, record_energies
+from .point_fields import PointFields
 from .record import SeriesRecord
 
 NEVER = 2**62
@@ -157,6 +158,7 @@ class Snapshots(Operation):
 
     def __init__(self, writer, model, state, dt_s: float, period: int):
         self.writer, self.model, self.state, self.dt_s, self.period = writer, model, state, dt_s, period
+        self.fields = PointFields(model)
 
     def act(self, span: Span) -> None:
         self.write(span.done)
@@ -172,7 +174,8 @@ class Snapshots(Operation):
             broken = s.broken_count.numpy()
             damage = broken / np.maximum(m.bond_count.numpy(), 1)
         centers = s.cylinder_center.numpy()[: m.cylinders.count]
-        self.writer.write(step * self.dt_s, m.x0_host, s.u.numpy(), s.v.numpy(), damage, broken, centers)
+        self.writer.write(step * self.dt_s, m.x0_host, s.u.numpy(), s.v.numpy(), damage, broken, centers,
+                          self.fields.of(s))
 
 
 class WallClock:

@@ -118,7 +118,8 @@ class Run:
         directory = out / "snapshots"
         return vtk_writer.SnapshotWriter(
             directory, self.config.body.name, [(n, c.radius_m[i], c.axis_host[i]) for i, n in enumerate(c.names)],
-            (self.model.x0_host.min(axis=0), self.model.x0_host.max(axis=0)), start_index=start_index,
+            (self.model.x0_host.min(axis=0) - 0.5 * self.model.dx_m,
+             self.model.x0_host.max(axis=0) + 0.5 * self.model.dx_m), start_index=start_index,
             entries=vtk_writer.SnapshotWriter.read_entries(directory, start_index))
 
     def operations(self, out: Path, writer: SeriesWriter, record: SeriesRecord, snaps, flushed: int,

@@ -1,6 +1,12 @@
 """VTK snapshots for ParaView: the points with their fields, each cylinder as a surface, and a
 `series.pvd` collection that ParaView opens as one time series.
 
+Each snapshot is a multiblock file, step_NNNNNN.vtm, whose blocks are named after the body and
+the cylinders (one .vtp each); the collection lists one per time. Each point file has
+`damage` as its active scalar (what ParaView colours by on opening) where the material can
+break, and every file its time as the `TimeValue` field. A cylinder is drawn as long as the
+body is along its axis, centred on it.
+
 pyvista is optional: where it is missing (e.g. a bare GPU node) snapshots are skipped with a
 warning and everything else still runs.
 """
@@ -30,31 +36,52 @@ class SnapshotWriter:
         self.dir.mkdir(parents=True, exist_ok=True)
         self.body = body_name
         self.cylinders = cylinders  # (name, radius, unit axis)
-        lo, hi = extent_m
-        self.height = float(np.max(hi - lo)) * 1.2 + 1e-3
-        self.mid = 0.5 * (np.asarray(lo) + np.asarray(hi))
+        lo, hi = (np.asarray(e, dtype=np.float64) for e in extent_m)
+        self.corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
         self.entries: list[tuple[float, int, str]] = list(entries or [])
         self.index = start_index
 
-    def write(self, time_s: float, x0, u, v, damage, broken, centers) -> None:
+    def span_along(self, axis: np.ndarray) -> tuple[float, float]:
+        """(lowest, highest) coordinate of the body's bounding box along a unit axis [m]."""
+        along = self.corners @ axis
+        return float(along.min()), float(along.max())
+
+    def write(self, time_s: float, x0, u, v, damage, broken, centers, fields: dict | None = None) -> None:
+        """One snapshot: the points at x0 + u with u, v, damage and broken bonds (None where the
+        material cannot break), and `fields` (name -> per-point array) where the scene has them."""
         tag = f"{self.index:06d}"
         cloud = pyvista.PolyData(np.asarray(x0 + u, dtype=np.float64))
         cloud.point_data["displacement_m"] = u
         cloud.point_data["velocity_m_s"] = v
+        for key, values in (fields or {}).items():
+            cloud.point_data[key] = values
         if damage is not None:
-            cloud.point_data["damage"] = damage
             cloud.point_data["broken_bonds"] = broken
+            cloud.point_data["damage"] = damage
+            cloud.set_active_scalars("damage")
+        cloud.field_data["TimeValue"] = np.array([time_s], dtype=np.float64)
         name = f"{self.body}_{tag}.vtp"
         cloud.save(self.dir / name)
-        self.entries.append((time_s, 0, name))
-        for part, ((cname, radius, axis), center) in enumerate(zip(self.cylinders, centers), start=1):
-            # Cylinder as a closed surface, centred on the body's extent along its axis.
-            center = center + np.dot(self.mid - center, axis) * axis
-            surf = pyvista.Cylinder(center=center, direction=axis, radius=radius, height=self.height,
+        blocks = [(self.body, name)]
+        for (cname, radius, axis), center in zip(self.cylinders, centers):
+            # A closed surface as long as the body along the cylinder's axis, centred on it.
+            axis = np.asarray(axis, dtype=np.float64)
+            low, high = self.span_along(axis)
+            center = center + (0.5 * (low + high) - np.dot(center, axis)) * axis
+            surf = pyvista.Cylinder(center=center, direction=axis, radius=radius, height=max(high - low, 1e-6),
                                     resolution=96)
+            surf.field_data["TimeValue"] = np.array([time_s], dtype=np.float64)
             cfile = f"{cname}_{tag}.vtp"
             surf.save(self.dir / cfile)
-            self.entries.append((time_s, part, cfile))
+            blocks.append((cname, cfile))
+        step = f"step_{tag}.vtm"
+        lines = ['<?xml version="1.0"?>',
+                 '<VTKFile type="vtkMultiBlockDataSet" version="1.0" byte_order="LittleEndian">',
+                 "  <vtkMultiBlockDataSet>"]
+        lines += [f'    <DataSet index="{k}" name="{bname}" file="{bfile}"/>' for k, (bname, bfile) in enumerate(blocks)]
+        lines += ["  </vtkMultiBlockDataSet>", "</VTKFile>", ""]
+        _write_atomic(self.dir / step, "\n".join(lines))
+        self.entries.append((time_s, 0, step))
         self.index += 1
         self._write_collection()
 
@@ -78,6 +105,10 @@ class SnapshotWriter:
         for t, part, name in self.entries:
             lines.append(f'    <DataSet timestep="{t:.9g}" group="" part="{part}" file="{name}"/>')
         lines += ["  </Collection>", "</VTKFile>", ""]
-        tmp = self.dir / "series.pvd.tmp"
-        tmp.write_text("\n".join(lines))
-        os.replace(tmp, self.dir / "series.pvd")
+        _write_atomic(self.dir / "series.pvd", "\n".join(lines))
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
