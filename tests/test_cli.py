@@ -150,3 +150,24 @@ def test_an_out_that_is_a_file_is_refused_before_any_work(tmp_path):
 def test_a_cpu_command_prints_no_warp_notice(tmp_path):
     result = run_cli("check", "bar")
     assert result.returncode == 0 and "Warp" not in result.stderr, result.stderr
+
+
+def test_version_and_units_in_help():
+    from warp_pd import __version__
+
+    assert run_cli("--version").stdout.strip() == f"warp-pd {__version__}"
+    help_text = run_cli("scenario", "--help").stdout
+    assert "simulated duration [s]" in " ".join(help_text.split())  # rich markup would eat "[s]"
+
+
+def test_progress_goes_to_stderr_and_ends_at_the_step_it_stopped(monkeypatch, capsys):
+    import sys as _sys
+
+    from warp_pd.progress import Progress
+
+    monkeypatch.setattr(_sys.stderr, "isatty", lambda: True, raising=False)
+    with Progress(100, True, 1e-3) as bar:
+        bar.update(40)  # a beam stopping at failure, 40 of 100 planned steps
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert "40/40" in captured.err and "t = 0.04 s" in captured.err

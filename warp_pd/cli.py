@@ -10,13 +10,27 @@ import typer
 
 from .errors import WarpPdError
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
+app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None,  # keeps "[s]" in help
                   help="Bond-based peridynamics of sea ice against offshore structures (NVIDIA Warp).")
 
 
 def _fail(err: Exception) -> None:
     typer.echo(f"error: {err}", err=True)
     raise typer.Exit(code=getattr(err, "exit_code", 2))
+
+
+def _version(value: bool) -> None:
+    if value:
+        from . import __version__
+
+        typer.echo(f"warp-pd {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(version: bool = typer.Option(False, "--version", "-V", callback=_version, is_eager=True,
+                                       help="print the version and exit")):
+    """Bond-based peridynamics of sea ice against offshore structures (NVIDIA Warp)."""
 
 
 @app.command()

@@ -189,7 +189,7 @@ class Run:
         span = Span(done=start, end=self.sched.n_steps, planned=self.sched.n_steps)
         flush, checkpoints, ops = self.operations(out, writer, record, snaps, start, clock)
         try:
-            with StopRequest() as stop, Progress(span.planned, enabled=not self.options.quiet) as bar:
+            with StopRequest() as stop, Progress(span.planned, not self.options.quiet, self.dt_s) as bar:
                 while span.done < span.end:
                     # Up to the next due step, and at least every block so a signal is seen soon.
                     target = min([span.end, span.done + self.sched.block] + [op.next_due(span.done) for op in ops])
