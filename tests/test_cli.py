@@ -171,3 +171,11 @@ def test_progress_goes_to_stderr_and_ends_at_the_step_it_stopped(monkeypatch, ca
     captured = capsys.readouterr()
     assert captured.out == ""
     assert "40/40" in captured.err and "t = 0.04 s" in captured.err
+
+
+def test_a_bar_run_has_figures(tmp_path):
+    out = tmp_path / "bar"
+    assert run_cli("scenario", "bar", "--duration", "0.002", "--out", str(out), "--quiet").returncode == 0
+    done = run_cli("plot", str(out), "--format", "pdf")
+    assert done.returncode == 0, done.stderr
+    assert {"cylinder_forces.pdf", "probes.pdf"} <= {p.name for p in (out / "plots").iterdir()}

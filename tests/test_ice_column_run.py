@@ -109,6 +109,24 @@ def test_plot_writes_the_ice_figures(runs, device):
     from warp_pd.plots import plot_run
 
     written = plot_run(Path(runs[device][0]["run_dir"]))
-    assert sorted(p.name for p in written) == ["ice_force.png", "structure_acceleration.png",
-                                               "structure_displacement.png"]
+    names = sorted(p.name for p in written)
+    assert {"cylinder_forces.png", "ice_force.png", "structure_acceleration.png", "structure_displacement.png",
+            "ice_force_spectrum.png"} <= set(names)
+    from warp_pd.io import vtk_writer
+
+    if vtk_writer.available():
+        assert "damage_top_view.png" in names  # the run has snapshots and its ice breaks
     assert all(p.stat().st_size > 10_000 for p in written)
+    # vector formats too, at the resolution asked for
+    svg = plot_run(Path(runs[device][0]["run_dir"]), "svg", 100)
+    assert all(p.suffix == ".svg" and p.read_text().lstrip().startswith("<?xml") for p in svg)
+
+
+def test_plot_refuses_a_format_it_cannot_write(runs, device):
+    from pathlib import Path
+
+    from warp_pd.errors import WarpPdError
+    from warp_pd.plots import plot_run
+
+    with pytest.raises(WarpPdError, match="--format"):
+        plot_run(Path(runs[device][0]["run_dir"]), "bmp")

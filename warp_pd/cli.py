@@ -224,13 +224,16 @@ def study(
 
 
 @app.command()
-def plot(run_dir: Path = typer.Argument(..., help="a run directory (results.h5) or a sweep directory (sweep.csv)")):
-    """Write PNG figures of a run or a sweep into DIR/plots/."""
+def plot(run_dir: Path = typer.Argument(..., help="a run directory (results.h5) or a sweep directory (sweep.csv)"),
+         format_: str = typer.Option("png", "--format", "-f", help="png, pdf or svg"),
+         dpi: int = typer.Option(150, help="resolution of raster figures [dots per inch]")):
+    """Write the figures of a run or a sweep into DIR/plots/, the references beside ours."""
     from .plots import plot_run
     from .sweep_plots import plot_sweep
 
     try:
-        for path in (plot_sweep(run_dir) if (run_dir / "sweep.csv").is_file() else plot_run(run_dir)):
+        is_sweep = (run_dir / "sweep.csv").is_file()
+        for path in (plot_sweep(run_dir, format_, dpi) if is_sweep else plot_run(run_dir, format_, dpi)):
             typer.echo(str(path))
     except WarpPdError as err:
         _fail(err)

@@ -1,7 +1,9 @@
 """The paper's sweep figures from a sweep's gathered table (sweep.csv): loads and vibration
 displacements against structure diameter D and ice thickness T (Figs 16-19), effective
 pressure against contact area (Fig. 20), loads and displacements against ice speed
-(Figs 22-23), F_max/F_mean against v0/T (Fig. 24) and the velocity coefficient (Table 7)."""
+(Figs 22-23), F_max/F_mean against v0/T (Fig. 24) and the velocity coefficient (Table 7);
+for a sweep of the paper's scenario its Tables 3-7 beside ours. A figure is drawn only where
+the table has its quantity (no displacements without an oscillator)."""
 
 from __future__ import annotations
 
@@ -11,7 +13,8 @@ import numpy as np
 
 from .errors import WarpPdError
 from .iso19906 import DEFAULT_COEFFICIENTS_PA, global_pressure_Pa, label
-from .plots import _finish, _pyplot
+from .plots import Figures
+from .reference import JIA_JU_WANG_SWEEPS
 from .sweep import read_table
 
 AXES = {"D_m": ("structure diameter D [m]", "diameter"), "T_m": ("ice thickness T [m]", "thickness"),
@@ -33,35 +36,63 @@ def _lines(ax, rows, x_key, y_key, label, scale, marker):
         group = sorted(group, key=lambda r: r[x_key])
         tag = ", ".join(f"{k.split('_')[0]}={v:g}" for k, v in zip(others, key))
         ax.plot([r[x_key] for r in group], [r[y_key] * scale for r in group], marker=marker,
-                label=label + (f" ({tag})" if tag else ""))
+                label="warp-pd " + label + (f" ({tag})" if tag else ""))
 
 
-def plot_sweep(sweep_dir: Path) -> list[Path]:
+PAPER_T_PER_LAYER_M = 0.26 / 3  # Table 5 is keyed by layers of the base case's spacing
+
+
+def _paper(ax, x_key, y_key, label, scale, marker) -> None:
+    """Tables 3-7's values of `y_key` against the swept x, as black markers."""
+    table = JIA_JU_WANG_SWEEPS["layers" if x_key == "T_m" else x_key]
+    xs = [x * PAPER_T_PER_LAYER_M if x_key == "T_m" else x for x in table]
+    ys = [v.get(y_key) for v in table.values()]
+    if all(y is not None for y in ys):
+        ax.plot(xs, np.array(ys) * scale, marker=marker, color="k", ls=":", mfc="none", label=f"paper {label}")
+
+
+def _is_paper_sweep(sweep_dir: Path) -> bool:
+    import json
+
+    from .config import load_scenario
+
+    try:
+        name = json.loads((sweep_dir / "sweep.json").read_text())["scenario"]
+        return load_scenario(name).config.scenario.reference == "jia_ju_wang_table2"
+    except (OSError, KeyError, ValueError, WarpPdError):
+        return False
+
+
+def plot_sweep(sweep_dir: Path, fmt: str = "png", dpi: int = 150) -> list[Path]:
     sweep_dir = Path(sweep_dir)
     rows = [r for r in read_table(sweep_dir) if r.get("status") != "failed" and r.get("F_max_N") is not None]
     if not rows:
         raise WarpPdError(f"no finished cases with ice loads in {sweep_dir}/sweep.csv")
-    out = sweep_dir / "plots"
-    out.mkdir(exist_ok=True)
-    plt = _pyplot()
-    written = []
+    figs = Figures(sweep_dir / "plots", fmt, dpi)
+    written = figs.written
+    paper = _is_paper_sweep(sweep_dir)
+    has = {k: all(r.get(k) is not None for r in rows) for k in ("u_max_m", "velocity_coefficient")}
 
     def figure(name, xlabel, ylabel, title, draw):
-        fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+        fig, ax = figs.new((7.5, 4))
         draw(ax)
-        _finish(plt, fig, ax, xlabel, ylabel, title, out / name)
-        written.append(out / name)
+        figs.save(fig, ax, name.rsplit(".", 1)[0], xlabel, ylabel, title)
 
     for x_key, (xlabel, word) in AXES.items():
         if not _varying(rows, x_key):
             continue
-        figure(f"forces_vs_{word}.png", xlabel, "horizontal ice force [kN]", f"ice force against {word}",
+        figure(f"forces_vs_{word}.png", xlabel, r"horizontal ice force [$\mathrm{kN}$]", f"ice force against {word}",
                lambda ax: (_lines(ax, rows, x_key, "F_max_N", "F_max", 1e-3, "o"),
-                           _lines(ax, rows, x_key, "F_mean_N", "F_mean", 1e-3, "s")))
-        figure(f"displacements_vs_{word}.png", xlabel, "vibration displacement [mm]",
-               f"structure displacement against {word}",
-               lambda ax: (_lines(ax, rows, x_key, "u_max_m", "u_max", 1e3, "o"),
-                           _lines(ax, rows, x_key, "u_mean_m", "u_mean", 1e3, "s")))
+                           _lines(ax, rows, x_key, "F_mean_N", "F_mean", 1e-3, "s"),
+                           paper and _paper(ax, x_key, "F_max_N", "F_max", 1e-3, "o"),
+                           paper and _paper(ax, x_key, "F_mean_N", "F_mean", 1e-3, "s")))
+        if has["u_max_m"]:
+            figure(f"displacements_vs_{word}.png", xlabel, r"vibration displacement [$\mathrm{mm}$]",
+                   f"structure displacement against {word}",
+                   lambda ax: (_lines(ax, rows, x_key, "u_max_m", "u_max", 1e3, "o"),
+                               _lines(ax, rows, x_key, "u_mean_m", "u_mean", 1e3, "s"),
+                               paper and _paper(ax, x_key, "u_max_m", "u_max", 1e3, "o"),
+                               paper and _paper(ax, x_key, "u_mean_m", "u_mean", 1e3, "s")))
     if _varying(rows, "D_m") or _varying(rows, "T_m"):
         area = np.array([r["D_m"] * r["T_m"] for r in rows])
         pressure = np.array([r["F_mean_N"] / (r["D_m"] * r["T_m"]) for r in rows])
@@ -83,10 +114,11 @@ def plot_sweep(sweep_dir: Path) -> list[Path]:
         figure("peak_ratio_vs_speed_over_thickness.png", "v0 / T [1/s]", "F_max / F_mean [-]",
                "peak-to-mean load ratio against v0/T",
                lambda ax: ax.plot(ratio[order], peak[order], "o-", label="warp-pd"))
-    if _varying(rows, "v0_m_s"):
+    if _varying(rows, "v0_m_s") and has["velocity_coefficient"]:
         figure("velocity_coefficient_vs_speed.png", AXES["v0_m_s"][0], "mean |v| / v0 [-]",
                "velocity coefficient against ice speed",
-               lambda ax: _lines(ax, rows, "v0_m_s", "velocity_coefficient", "velocity coefficient", 1.0, "o"))
+               lambda ax: (_lines(ax, rows, "v0_m_s", "velocity_coefficient", "velocity coefficient", 1.0, "o"),
+                           paper and _paper(ax, "v0_m_s", "velocity_coefficient", "velocity coefficient", 1.0, "o")))
     if not written:
         raise WarpPdError(f"{sweep_dir}: no swept D, T or v0 to plot against")
     return written
