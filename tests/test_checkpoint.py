@@ -242,3 +242,19 @@ def test_a_stopped_sweep_keeps_its_rows_and_goes_on(reference):
     assert again.returncode == 0, again.stderr
     first = sorted(p for p in out.iterdir() if p.is_dir())[0]
     assert_same_run(first, reference)
+
+
+def test_a_flipped_attribute_is_caught(tmp_path):
+    """Every attribute is covered by a checksum: a changed `step` makes the checkpoint damaged,
+    and the previous one is used."""
+    from warp_pd.io.checkpoint import read_checkpoint, write_checkpoint
+
+    arrays, series = {"u": np.zeros((2, 3))}, {"time": np.arange(3.0)}
+    write_checkpoint(tmp_path, arrays, {"step": 300, "scenario_toml": "x = 1"}, series)
+    write_checkpoint(tmp_path, arrays, {"step": 600, "scenario_toml": "x = 1"}, series)
+    assert int(read_checkpoint(tmp_path)[2]["step"]) == 600
+    with h5py.File(tmp_path / "checkpoint.h5", "a") as f:  # (the previous one is another file)
+        f.attrs["step"] = 6000  # a flipped byte, as a damaged disk would leave it
+    _, _, attrs, path, warnings = read_checkpoint(tmp_path)
+    assert path.name == "checkpoint.prev.h5" and int(attrs["step"]) == 300
+    assert warnings and "attributes" in warnings[0]

@@ -173,6 +173,13 @@ class Run:
                 raise WarpPdError(f"the checkpoint's {name} does not fit this model; was the scenario changed?")
             arr.assign(arrays[name])
         start = int(attrs["step"])
+        if not 0 <= start <= self.sched.n_steps:
+            raise WarpPdError(f"the checkpoint's step {start} is outside this run's 0..{self.sched.n_steps}; "
+                              "it does not belong to this run")
+        rows = -(-start // self.sched.every)  # rows at steps 0, every, ... below `start`
+        if len(series.get("time", ())) != rows:
+            raise WarpPdError(f"the checkpoint holds {len(series.get('time', ()))} series rows where step {start} "
+                              f"gives {rows}; it is inconsistent")
         if sorted(series) != sorted(self.layout.units()):
             raise WarpPdError("the checkpoint's time series do not fit this scenario; was it changed?")
         writer = SeriesWriter(out / "results.h5", self.layout.units(),

@@ -43,6 +43,7 @@ def write_checkpoint(run_dir: Path, arrays: dict[str, np.ndarray], attrs: dict,
             for name, arr in content.items():
                 ds = group.create_dataset(name.replace("/", "|"), data=arr)
                 ds.attrs["crc32"] = zlib.crc32(np.ascontiguousarray(arr).tobytes())
+        f.attrs["attrs_crc32"] = attrs_checksum(attrs)
         f.attrs["complete"] = True
     with open(tmp, "rb") as fh:
         os.fsync(fh.fileno())
@@ -58,10 +59,27 @@ def write_checkpoint(run_dir: Path, arrays: dict[str, np.ndarray], attrs: dict,
     return final
 
 
+def attrs_checksum(attrs: dict) -> int:
+    """CRC-32 of the attributes (name, type and value of each, in name order), so that a flipped
+    byte in `step` or the scenario text is caught like one in an array."""
+    crc = 0
+    for key in sorted(attrs):
+        value = attrs[key]
+        if isinstance(value, bytes):
+            value = value.decode()
+        elif isinstance(value, np.generic):
+            value = value.item()
+        crc = zlib.crc32(f"{key}={type(value).__name__}:{value!r};".encode(), crc)
+    return crc
+
+
 def _read(path: Path) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dict]:
     with h5py.File(path, "r") as f:
         if not f.attrs.get("complete", False):
             raise ValueError("incomplete")
+        attrs = {k: v for k, v in f.attrs.items() if k not in ("complete", "attrs_crc32")}
+        if "attrs_crc32" in f.attrs and attrs_checksum(attrs) != int(f.attrs["attrs_crc32"]):
+            raise ValueError("checksum mismatch in the attributes")
         out = []
         for group_name in ("state", "series"):
             arrays = {}
@@ -71,7 +89,7 @@ def _read(path: Path) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], dic
                     raise ValueError(f"checksum mismatch in {name}")
                 arrays[name.replace("|", "/")] = arr
             out.append(arrays)
-        return out[0], out[1], dict(f.attrs)
+        return out[0], out[1], attrs
 
 
 def read_checkpoint(run_dir: Path):
