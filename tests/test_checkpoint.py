@@ -258,3 +258,17 @@ def test_a_flipped_attribute_is_caught(tmp_path):
     _, _, attrs, path, warnings = read_checkpoint(tmp_path)
     assert path.name == "checkpoint.prev.h5" and int(attrs["step"]) == 300
     assert warnings and "attributes" in warnings[0]
+
+
+def test_runs_checkpoint_by_default_and_short_ones_leave_none(tmp_path):
+    """A checkpoint every 5 wall minutes unless told otherwise; a run that ends before the first
+    leaves no checkpoint file behind (nothing to resume), one given an interval ends with one."""
+    from warp_pd.config import DEFAULT_CHECKPOINT_EVERY_S, load_scenario
+    from warp_pd.runner import RunOptions, run_scenario, with_duration
+
+    loaded = with_duration(load_scenario("bar", ["output.snapshot_interval_s=0.0"]), 0.001)
+    assert loaded.config.output.checkpoint_every_s == DEFAULT_CHECKPOINT_EVERY_S == 300.0
+    run_scenario(loaded, RunOptions(device="cpu", out_dir=tmp_path / "default", quiet=True))
+    assert not (tmp_path / "default" / "checkpoint.h5").exists()
+    run_scenario(loaded, RunOptions(device="cpu", out_dir=tmp_path / "asked", quiet=True, checkpoint_every_s=3600.0))
+    assert (tmp_path / "asked" / "checkpoint.h5").exists()

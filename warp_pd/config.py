@@ -23,6 +23,8 @@ FACES = ("x-", "x+", "y-", "y+", "z-", "z+")
 # G_0 = kappa K delta s_0^2: the work to break every bond across a unit crack face,
 # G_0 = (pi s_0^2 / 2) int_0^delta c(xi) xi^4 dxi (Silling & Askari 2005), with c = 18 K/(pi delta^4)
 # (constant, kappa = 9/5) or c = 54 K/(pi delta^4) (1 - xi^2/delta^2) (parabolic, kappa = 54/35).
+# Checkpoints cost ~0.03 s for the paper's case (docs/performance.md): every 5 minutes is 0.01%.
+DEFAULT_CHECKPOINT_EVERY_S = 300.0
 FRACTURE_ENERGY_FACTOR = {"constant": 9.0 / 5.0, "parabolic": 54.0 / 35.0}
 
 
@@ -335,8 +337,10 @@ class Output:
     flush_interval_s: float = spec("simulated time between flushes of results.h5 [s]", 0.1, check=positive)
     snapshot_interval_s: float = spec("simulated time between VTK snapshots [s]; 0 for none", 0.5,
                                       check=non_negative)
-    checkpoint_every_s: float = spec("wall-clock seconds between checkpoints (checkpoint.h5); 0 for none "
-                                     "(an interrupted run still writes one)", 0.0, check=non_negative)
+    checkpoint_every_s: float = spec("wall-clock seconds between checkpoints (checkpoint.h5), so that a run "
+                                     "killed by SIGKILL, the OOM killer or a lost machine can be resumed; "
+                                     "0 for none (a stopped run still writes one)", DEFAULT_CHECKPOINT_EVERY_S,
+                                     check=non_negative)
     energy_series: bool = spec("also record the body's strain and kinetic energy in every series row "
                                "(<body>/strain_energy, <body>/kinetic_energy [J]); one more bond pass per "
                                "recorded step", False)

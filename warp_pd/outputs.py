@@ -189,14 +189,16 @@ class WallClock:
 
 
 class Checkpoints(Operation):
-    """A checkpoint at the first flush after every `every_s` wall seconds, and one at the end;
-    `save` also on demand (a stop)."""
+    """A checkpoint at the first flush after every `every_s` wall seconds; `save` also on demand
+    (a stop). At the end, one more where any was written or `at_end` asks for it: a run too
+    short to reach the default interval leaves no checkpoint behind."""
 
     def __init__(self, out: Path, state, record: SeriesRecord, attrs: dict, snapshots: Snapshots | None,
-                 clock: WallClock, every_s: float | None, period: int):
+                 clock: WallClock, every_s: float | None, period: int, at_end: bool = True):
         self.out, self.state, self.record, self.attrs, self.snapshots = out, state, record, attrs, snapshots
         self.clock, self.every_s, self.period = clock, every_s, period if every_s else 0
         self.last = time.perf_counter()
+        self.at_end, self.saved = at_end, 0
 
     def act(self, span: Span) -> None:
         now = time.perf_counter()
@@ -205,7 +207,7 @@ class Checkpoints(Operation):
             self.last = now
 
     def finish(self, span: Span) -> None:
-        if self.every_s:
+        if self.every_s and (self.saved or self.at_end):
             self.save(span.done)
 
     def save(self, step: int) -> None:
@@ -214,6 +216,7 @@ class Checkpoints(Operation):
                  "wall_s": self.clock.total_s(), "written_at": _dt.datetime.now().isoformat(timespec="seconds")}
         write_checkpoint(self.out, {k: a.numpy() for k, a in self.state.saved_arrays().items()}, attrs,
                          self.record.columns())
+        self.saved += 1
 
 
 class EnergySeries:

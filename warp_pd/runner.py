@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import warp as wp
 
-from .config import LoadedScenario, Scenario, load_scenario_text
+from .config import DEFAULT_CHECKPOINT_EVERY_S, LoadedScenario, Scenario, load_scenario_text
 from .errors import Interrupted, WarpPdError
 from .io import vtk_writer
 from .io.checkpoint import fit_checkpoint
@@ -97,6 +97,8 @@ class Run:
         self.layout = SeriesLayout(self.model, self.solver.rows, device_columns)
         every = options.checkpoint_every_s
         self.checkpoint_every_s = config.output.checkpoint_every_s if every is None else every
+        # the default interval only guards long runs; an interval someone chose also ends with one
+        self.checkpoint_at_end = every is not None or config.output.checkpoint_every_s != DEFAULT_CHECKPOINT_EVERY_S
 
     def _attrs(self) -> dict:
         st = self.steps
@@ -132,7 +134,8 @@ class Run:
         checkpoint_attrs = {"slot_stride": m.slot_stride, "point_stride": m.point_stride,
                             "scenario_toml": self.loaded.text, "scenario_source": self.loaded.source,
                             "device": m.device, "particles": m.n_points, **versions()}
-        checkpoints = Checkpoints(out, s, record, checkpoint_attrs, snapshots, clock, self.checkpoint_every_s, period)
+        checkpoints = Checkpoints(out, s, record, checkpoint_attrs, snapshots, clock, self.checkpoint_every_s, period,
+                                  self.checkpoint_at_end)
         bc = m.bc_velocity
         driven_by_boundary = bc is not None and bool(np.abs(bc.numpy()).max() > 0)
         ops = [flush, FiniteCheck(s, self.dt_s, st.sharp_s, period)]
