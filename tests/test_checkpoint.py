@@ -272,3 +272,46 @@ def test_runs_checkpoint_by_default_and_short_ones_leave_none(tmp_path):
     assert not (tmp_path / "default" / "checkpoint.h5").exists()
     run_scenario(loaded, RunOptions(device="cpu", out_dir=tmp_path / "asked", quiet=True, checkpoint_every_s=3600.0))
     assert (tmp_path / "asked" / "checkpoint.h5").exists()
+
+
+def test_a_run_folder_in_use_is_refused_and_a_stale_lock_taken_over(tmp_path):
+    from warp_pd.errors import WarpPdError
+    from warp_pd.lock import RUN_LOCK, FolderLock
+
+    with FolderLock(tmp_path):
+        # the same folder from another process: refused, the owner named
+        done = subprocess.run([sys.executable, "-c", "import sys; from warp_pd.lock import FolderLock; "
+                               f"FolderLock(sys.argv[1]).acquire()", str(tmp_path)], capture_output=True, text=True)
+        assert done.returncode != 0 and "is in use by process" in done.stderr
+        with pytest.raises(WarpPdError, match="in use"):  # and from this one, a second time
+            FolderLock(tmp_path).acquire()
+    assert not (tmp_path / RUN_LOCK).exists()  # released
+    # a lock whose owner has exited (a kill -9) is taken over
+    gone = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    import json
+    import socket
+    (tmp_path / RUN_LOCK).write_text(json.dumps({"pid": int(gone.stdout), "host": socket.gethostname()}))
+    with FolderLock(tmp_path) as lock:
+        assert lock.held
+
+
+@pytest.mark.skipif(DEVICES[0] != "cpu", reason="checked on the CPU")
+def test_two_resumes_of_one_folder(reference):
+    """While one resume runs, a second of the same folder is refused and changes nothing."""
+    root = reference[0]
+    out, proc = start_and_stop(root, "twice", signal.SIGKILL)
+    # the kill left the first run's lock behind: its owner is gone, so the resume takes it over
+    first = cli("resume", str(out))
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        try:
+            if json.loads((out / "warp-pd.lock").read_text())["pid"] == first.pid:
+                break
+        except (OSError, ValueError, KeyError):
+            pass
+        time.sleep(0.02)
+    second = subprocess.run([sys.executable, "-m", "warp_pd.cli", "resume", str(out), "--quiet"],
+                            capture_output=True, text=True, timeout=300)
+    assert second.returncode == 2 and "in use by process" in second.stderr
+    assert first.wait(timeout=600) == 0, first.stderr.read()
+    assert_same_run(out, reference)

@@ -6,6 +6,7 @@ import os
 from pathlib import Path
 
 from .errors import WarpPdError
+from .lock import RUN_LOCK
 
 
 def check_output_dir(out: Path, what: str = "--out", must_be_empty: bool = True) -> Path:
@@ -14,7 +15,7 @@ def check_output_dir(out: Path, what: str = "--out", must_be_empty: bool = True)
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise WarpPdError(f"{what} {out} is a file, not a directory; choose another {what}")
-    if must_be_empty and out.is_dir() and any(out.iterdir()):
+    if must_be_empty and out.is_dir() and any(p.name != RUN_LOCK for p in out.iterdir()):
         raise WarpPdError(f"output directory {out} exists and is not empty; choose another {what}")
     existing = out
     while not existing.exists():

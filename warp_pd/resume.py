@@ -9,6 +9,7 @@ from . import __version__
 from .config import load_scenario_text
 from .errors import WarpPdError
 from .io.checkpoint import read_checkpoint
+from .lock import FolderLock
 from .runner import Run, RunOptions, warn
 
 
@@ -22,6 +23,11 @@ def resume_run(run_dir: Path, options: RunOptions, force: bool = False) -> dict:
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise WarpPdError(f"no run directory {run_dir}")
+    with FolderLock(run_dir):  # one process per folder: a second resume is refused here
+        return _resume_locked(run_dir, options, force)
+
+
+def _resume_locked(run_dir: Path, options: RunOptions, force: bool) -> dict:
     if (run_dir / "summary.json").exists():
         raise WarpPdError(f"{run_dir} has finished (summary.json exists); nothing to resume")
     arrays, series, attrs, path, warnings = read_checkpoint(run_dir)

@@ -19,6 +19,7 @@ from .io import vtk_writer
 from .io.checkpoint import fit_checkpoint
 from .io.hdf5_writer import SeriesWriter
 from .io.summary import format_table, write_json_atomic
+from .lock import RUN_LOCK, FolderLock
 from .model import build_model
 from .outputs import (Checkpoints, EnergyCheck, EnergySeries, FailureWatch, FiniteCheck, Operation,
                       PairCapacityCheck, SeriesFlush, Snapshots, Span, WallClock)
@@ -81,6 +82,7 @@ class Run:
     def __init__(self, loaded: LoadedScenario, options: RunOptions):
         self.loaded, self.options = loaded, options
         self.started_at = _dt.datetime.now().isoformat(timespec="seconds")
+        self.lock: FolderLock | None = None
         self.config = config = loaded.config
         self.device = resolve_device(options.device)
         check_cylinder_advance(config)
@@ -158,6 +160,8 @@ class Run:
             return None
         out = _new_run_dir(self.config, opts)
         out.mkdir(parents=True, exist_ok=True)
+        if not (out / RUN_LOCK).exists():  # run_scenario takes it before the build for a given --out
+            self.lock = FolderLock(out).acquire()
         (out / "scenario.toml").write_text(self.loaded.text)
         writer = SeriesWriter(out / "results.h5", self.layout.units(), self._attrs())
         snaps = self._snapshot_writer(out)
@@ -169,7 +173,7 @@ class Run:
     def continue_from(self, out: Path, arrays: dict[str, np.ndarray], series: dict[str, np.ndarray],
                       attrs: dict) -> dict:
         """Go on with a run from a checkpoint (its state arrays, time series and attributes) to
-        its planned end."""
+        its planned end (the caller holds the folder's lock: warp_pd/resume.py)."""
         arrays = fit_checkpoint(arrays, attrs, self.model, self.solver.plan, self.dt_s)
         for name, arr in self.state.saved_arrays().items():
             if name not in arrays or arrays[name].shape != arr.numpy().shape:
@@ -241,6 +245,8 @@ class Run:
 
     def close(self) -> None:
         self.solver.close()
+        if self.lock is not None:
+            self.lock.release()
 
     def __enter__(self) -> "Run":
         return self
@@ -251,10 +257,23 @@ class Run:
 
 def run_scenario(loaded: LoadedScenario, options: RunOptions) -> dict | None:
     """A fresh run of `loaded`; its output directory is checked before the model is built."""
-    if options.out_dir is not None and not options.dry_run:
-        check_output_dir(Path(options.out_dir))
-    with Run(loaded, options) as run:
-        return run.execute()
+    if options.out_dir is None or options.dry_run:
+        with Run(loaded, options) as run:
+            return run.execute()
+    out = check_output_dir(Path(options.out_dir))
+    created = not out.exists()
+    out.mkdir(parents=True, exist_ok=True)
+    lock = FolderLock(out).acquire()  # one process per folder, from before the build
+    try:
+        with Run(loaded, options) as run:
+            return run.execute()
+    except BaseException:
+        lock.release()
+        if created and not any(out.iterdir()):  # refused before writing anything: leave nothing behind
+            out.rmdir()
+        raise
+    finally:
+        lock.release()
 
 
 def with_duration(loaded: LoadedScenario, duration_s: float | None) -> LoadedScenario:

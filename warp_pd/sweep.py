@@ -26,6 +26,7 @@ import numpy as np
 
 from .config import LoadedScenario, load_scenario, parse_override
 from .errors import ConfigError, Interrupted, WarpPdError
+from .lock import SWEEP_LOCK, FolderLock
 from .paths import check_output_dir
 from .signals import StopRequest
 
@@ -244,6 +245,8 @@ def run_case(task: Task) -> dict:
                 record["status"] = "resumed"
             else:
                 if run_dir.exists():  # an earlier attempt that died before its first checkpoint
+                    with FolderLock(run_dir):  # refused while another process runs it
+                        pass
                     shutil.rmtree(run_dir)
                 run_scenario(_sharing_cores(loaded, task.cpu_threads), options)
                 record["status"] = "ran"
@@ -284,6 +287,10 @@ class Sweep:
         tasks = self.tasks()
         check_output_dir(self.out, "--out", must_be_empty=False)  # a sweep goes on in its folder
         self.out.mkdir(parents=True, exist_ok=True)
+        with FolderLock(self.out, SWEEP_LOCK):  # one sweep at a time in a folder
+            return self._run_locked(tasks, say)
+
+    def _run_locked(self, tasks: list[Task], say) -> list[dict]:
         self._write_description(tasks)
         records: dict[str, dict] = {}
 
