@@ -315,3 +315,36 @@ def test_two_resumes_of_one_folder(reference):
     assert second.returncode == 2 and "in use by process" in second.stderr
     assert first.wait(timeout=600) == 0, first.stderr.read()
     assert_same_run(out, reference)
+
+
+@pytest.mark.skipif(DEVICES[0] != "cpu", reason="bit-identical resume is checked on the CPU")
+def test_snapshots_after_a_resume_are_those_of_an_uninterrupted_run(tmp_path):
+    """Checkpoints at every flush and a snapshot at every flush, so the last checkpoint falls on a
+    snapshot step: a kill and resume give the same snapshot files, names and bits as an
+    uninterrupted run (none skipped, none renumbered)."""
+    import hashlib
+
+    from warp_pd.io import vtk_writer
+
+    if not vtk_writer.available():
+        pytest.skip("pyvista is not installed")
+    scene = (SCENE.replace("snapshot_interval_s = 0.0", "snapshot_interval_s = 1.0e-3")
+             .replace("flush_interval_s = 2.0e-4", "flush_interval_s = 1.0e-3"))
+    assert "flush_interval_s = 1.0e-3" in scene
+    (tmp_path / "scene.toml").write_text(scene)
+    whole = cli("scenario", str(tmp_path / "scene.toml"), "--out", str(tmp_path / "whole"))
+    assert whole.wait(timeout=600) == 0, whole.stderr.read()
+    out, proc = start_and_stop(tmp_path, "killed", signal.SIGKILL, min_step=700)
+    resumed = cli("resume", str(out))
+    assert resumed.wait(timeout=600) == 0, resumed.stderr.read()
+
+    def files(run):
+        snaps = run / "snapshots"
+        return {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in sorted(snaps.iterdir())}
+
+    a, b = files(tmp_path / "whole"), files(out)
+    assert sorted(a) == sorted(b)
+    for name in a:
+        if name != "series.pvd":
+            assert a[name] == b[name], name
+    assert (out / "snapshots" / "series.pvd").read_text() == (tmp_path / "whole" / "snapshots" / "series.pvd").read_text()

@@ -148,7 +148,9 @@ class Run:
         if c.failure is not None and c.failure.stop:
             ops.append(FailureWatch(c.failure, c.body.name, record, self.dt_s, period,
                                     lambda text: _say(self.options, text)))
-        ops += [checkpoints] + ([snapshots] if snapshots is not None else [])
+        # snapshots before the checkpoint of the same step: it then counts that snapshot as written,
+        # and a resume from it neither skips nor renumbers one
+        ops += ([snapshots] if snapshots is not None else []) + [checkpoints]
         return flush, checkpoints, ops
 
     def execute(self) -> dict | None:
