@@ -348,3 +348,25 @@ def test_snapshots_after_a_resume_are_those_of_an_uninterrupted_run(tmp_path):
         if name != "series.pvd":
             assert a[name] == b[name], name
     assert (out / "snapshots" / "series.pvd").read_text() == (tmp_path / "whole" / "snapshots" / "series.pvd").read_text()
+
+
+def test_a_full_disk_stops_with_one_message_and_keeps_the_files(tmp_path):
+    """A file-size limit (RLIMIT_FSIZE, which CI can set where it cannot mount a small tmpfs)
+    makes the checkpoint's write fail as a full disk would: one line naming the file and the
+    space needed, no stray temporary file, a results.h5 that opens."""
+    import resource
+
+    def small_files():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (3_000_000, 3_000_000))  # the checkpoint needs ~8 MB
+
+    out = tmp_path / "full"
+    done = subprocess.run([sys.executable, "-m", "warp_pd.cli", "scenario", "ice_column", "--duration", "0.01",
+                           "--out", str(out), "--quiet", "--checkpoint-every", "1e-9",
+                           "--set", "output.snapshot_interval_s=0"],
+                          preexec_fn=small_files, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and "could not write" in lines[0] and "checkpoint.h5" in lines[0] and "MB needed" in lines[0]
+    assert not list(out.glob("*.tmp"))
+    with h5py.File(out / "results.h5", "r") as f:
+        assert f["time"].shape[0] > 0

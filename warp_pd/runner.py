@@ -228,7 +228,10 @@ class Run:
         except Interrupted:
             raise
         except BaseException:
-            flush.act(span)  # keep what the device computed since the last flush
+            try:
+                flush.act(span)  # keep what the device computed since the last flush
+            except WarpPdError:  # that write fails too (a full disk): the first error says why
+                pass
             raise
         write_json_atomic(out / "summary.json", summary)
         if not self.options.quiet:

@@ -21,6 +21,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from .write_errors import write_failure
+
 
 LIBVER = ("v110", "v110")
 INTEGER_SERIES = ("/broken_bonds", "/contacts")  # dataset names ending so hold counts
@@ -46,6 +48,14 @@ class SeriesWriter:
         given: a resumed run rewrites results.h5 from its checkpoint this way."""
         self.path = path
         tmp = Path(str(path) + ".tmp")
+        try:
+            self._write_new(tmp, units, attrs, initial)
+        except (OSError, RuntimeError) as err:
+            Path(tmp).unlink(missing_ok=True)
+            raise write_failure(path, err) from None
+        os.replace(tmp, path)
+
+    def _write_new(self, tmp, units, attrs, initial) -> None:
         with h5py.File(tmp, "w", libver=LIBVER) as f:
             for key, value in attrs.items():
                 f.attrs[key] = value
@@ -59,7 +69,6 @@ class SeriesWriter:
                 for name in units:
                     if name != "time":
                         f[name].dims[0].attach_scale(f["time"])
-        os.replace(tmp, path)
 
     @staticmethod
     def _values(name, values):
@@ -74,16 +83,22 @@ class SeriesWriter:
 
     def append(self, columns: dict[str, np.ndarray]) -> None:
         """Append equal-length columns keyed like the datasets."""
-        with h5py.File(self.path, "a", libver=LIBVER) as f:
-            f.swmr_mode = True
-            for name, values in columns.items():
-                ds = f[name]
-                n = ds.shape[0]
-                ds.resize((n + len(values),))
-                ds[n:] = self._values(name, values)
-            f.flush()
+        try:
+            with h5py.File(self.path, "a", libver=LIBVER) as f:
+                f.swmr_mode = True
+                for name, values in columns.items():
+                    ds = f[name]
+                    n = ds.shape[0]
+                    ds.resize((n + len(values),))
+                    ds[n:] = self._values(name, values)
+                f.flush()
+        except (OSError, RuntimeError) as err:
+            raise write_failure(self.path, err, sum(np.asarray(v).nbytes for v in columns.values())) from None
 
     def set_attrs(self, **attrs) -> None:
-        with h5py.File(self.path, "a", libver=LIBVER) as f:
-            for k, v in attrs.items():
-                f.attrs[k] = v
+        try:
+            with h5py.File(self.path, "a", libver=LIBVER) as f:
+                for k, v in attrs.items():
+                    f.attrs[k] = v
+        except (OSError, RuntimeError) as err:
+            raise write_failure(self.path, err) from None

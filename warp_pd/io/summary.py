@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..reference import REFERENCES
+from .write_errors import write_failure
 
 
 def load_statistics(time_s, force_N, u_m, v_m_s, a_m_s2, speed_m_s: float) -> dict:
@@ -91,8 +92,13 @@ def json_ready(value):
 def write_json_atomic(path: Path, data: dict) -> None:
     """Strict JSON (no NaN or Infinity), written to a temporary file and renamed."""
     tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(json_ready(data), indent=2, sort_keys=False, allow_nan=False) + "\n")
-    os.replace(tmp, path)
+    text = json.dumps(json_ready(data), indent=2, sort_keys=False, allow_nan=False) + "\n"
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    except OSError as err:
+        tmp.unlink(missing_ok=True)
+        raise write_failure(path, err, len(text)) from None
 
 
 def _fmt(v) -> str:

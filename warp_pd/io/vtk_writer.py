@@ -49,6 +49,14 @@ class SnapshotWriter:
     def write(self, time_s: float, x0, u, v, damage, broken, centers, fields: dict | None = None) -> None:
         """One snapshot: the points at x0 + u with u, v, damage and broken bonds (None where the
         material cannot break), and `fields` (name -> per-point array) where the scene has them."""
+        try:
+            self._write(time_s, x0, u, v, damage, broken, centers, fields)
+        except OSError as err:
+            from .write_errors import write_failure
+
+            raise write_failure(self.dir / f"{self.body}_{self.index:06d}.vtp", err) from None
+
+    def _write(self, time_s, x0, u, v, damage, broken, centers, fields) -> None:
         tag = f"{self.index:06d}"
         cloud = pyvista.PolyData(np.asarray(x0 + u, dtype=np.float64))
         cloud.point_data["displacement_m"] = u
