@@ -179,3 +179,11 @@ def test_a_bar_run_has_figures(tmp_path):
     done = run_cli("plot", str(out), "--format", "pdf")
     assert done.returncode == 0, done.stderr
     assert {"cylinder_forces.pdf", "probes.pdf"} <= {p.name for p in (out / "plots").iterdir()}
+
+
+def test_fields_shows_defaults_and_required():
+    rows = {line.split()[0]: line for line in run_cli("fields").stdout.splitlines()[1:] if line.strip()}
+    assert rows["material.density_kg_m3"].split()[2] == "required"
+    assert rows["material.poisson_ratio"].split()[2] == "0.25"
+    assert rows["output.checkpoint_every_s"].split()[2] == "300"
+    assert rows["body.surface_correction"].split()[2] == '"none"'

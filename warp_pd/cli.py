@@ -277,12 +277,16 @@ def bench(
 
 @app.command()
 def fields():
-    """List every scenario field with its type and unit."""
+    """List every scenario field: its type, its default ("required" where it has none; a
+    section that is itself optional needs its required fields only when present) and its
+    meaning with the unit."""
     from .config import Scenario
-    from .schema import describe
+    from .schema import describe, describe_defaults
 
+    defaults = describe_defaults(Scenario)
+    typer.echo(f"{'field':<40}{'type':<14}{'default':<14}meaning [unit]")
     for key, tp, doc in describe(Scenario):
-        typer.echo(f"{key:<40}{tp:<26}{doc}")
+        typer.echo(f"{key:<40}{tp:<14}{defaults.get(key, ''):<14}{doc}")
 
 
 def main():

@@ -145,6 +145,44 @@ def parse(cls, table: dict, path: str = ""):
     return obj
 
 
+def default_text(f: dataclasses.Field) -> str:
+    """A field's default as TOML would write it; "required" where there is none."""
+    if f.default is not dataclasses.MISSING:
+        value = f.default
+    elif f.default_factory is not dataclasses.MISSING:  # type: ignore[misc]
+        value = f.default_factory()  # type: ignore[misc]
+    else:
+        return "required"
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, (tuple, list)):
+        return "[" + ", ".join(format(v, "g") if isinstance(v, float) else str(v) for v in value) + "]"
+    if isinstance(value, float):
+        return format(value, "g")
+    return str(value) if not dataclasses.is_dataclass(value) else ""
+
+
+def describe_defaults(cls, path: str = "") -> dict[str, str]:
+    """dotted key -> default text (see default_text), for every leaf field of `cls`."""
+    out = {}
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        tp = hints[f.name]
+        key = f"{path}.{f.name}" if path else f.name
+        inner = _optional_inner(tp) if typing.get_origin(tp) in (typing.Union, types.UnionType) else tp
+        if dataclasses.is_dataclass(inner):
+            out.update(describe_defaults(inner, key))
+        elif typing.get_origin(inner) is dict:
+            out.update(describe_defaults(typing.get_args(inner)[1], key + ".NAME"))
+        else:
+            out[key] = default_text(f)
+    return out
+
+
 def describe(cls, path: str = "") -> list[tuple[str, str, str]]:
     """(dotted key, type, doc) rows for the README's field table and `warp-pd fields`."""
     rows = []
