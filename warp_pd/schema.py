@@ -166,35 +166,26 @@ def default_text(f: dataclasses.Field) -> str:
     return str(value) if not dataclasses.is_dataclass(value) else ""
 
 
-def describe_defaults(cls, path: str = "") -> dict[str, str]:
+def leaf_fields(cls, path: str = ""):
+    """(dotted key, field, type) of every leaf field of `cls`, sections and NAME tables opened."""
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        tp = hints[f.name]
+        key = f"{path}.{f.name}" if path else f.name
+        inner = _optional_inner(tp) if typing.get_origin(tp) in (typing.Union, types.UnionType) else tp
+        if dataclasses.is_dataclass(inner):
+            yield from leaf_fields(inner, key)
+        elif typing.get_origin(inner) is dict:
+            yield from leaf_fields(typing.get_args(inner)[1], key + ".NAME")
+        else:
+            yield key, f, inner
+
+
+def describe_defaults(cls) -> dict[str, str]:
     """dotted key -> default text (see default_text), for every leaf field of `cls`."""
-    out = {}
-    hints = typing.get_type_hints(cls)
-    for f in dataclasses.fields(cls):
-        tp = hints[f.name]
-        key = f"{path}.{f.name}" if path else f.name
-        inner = _optional_inner(tp) if typing.get_origin(tp) in (typing.Union, types.UnionType) else tp
-        if dataclasses.is_dataclass(inner):
-            out.update(describe_defaults(inner, key))
-        elif typing.get_origin(inner) is dict:
-            out.update(describe_defaults(typing.get_args(inner)[1], key + ".NAME"))
-        else:
-            out[key] = default_text(f)
-    return out
+    return {key: default_text(f) for key, f, _ in leaf_fields(cls)}
 
 
-def describe(cls, path: str = "") -> list[tuple[str, str, str]]:
+def describe(cls) -> list[tuple[str, str, str]]:
     """(dotted key, type, doc) rows for the README's field table and `warp-pd fields`."""
-    rows = []
-    hints = typing.get_type_hints(cls)
-    for f in dataclasses.fields(cls):
-        tp = hints[f.name]
-        key = f"{path}.{f.name}" if path else f.name
-        inner = _optional_inner(tp) if typing.get_origin(tp) in (typing.Union, types.UnionType) else tp
-        if dataclasses.is_dataclass(inner):
-            rows += describe(inner, key)
-        elif typing.get_origin(inner) is dict:
-            rows += describe(typing.get_args(inner)[1], key + ".NAME")
-        else:
-            rows.append((key, _type_name(inner), f.metadata.get("doc", "")))
-    return rows
+    return [(key, _type_name(tp), f.metadata.get("doc", "")) for key, f, tp in leaf_fields(cls)]
