@@ -85,3 +85,18 @@ def test_a_cylinder_advancing_a_horizon_per_step_is_refused(tmp_path):
     # delta = 0.26 m per 1e-4 s step: 2600 m/s
     with pytest.raises(StabilityError, match="more than the lattice spacing"):
         run(tmp_path, "cylinders.structure.speed_m_s=2600.0")
+
+
+def test_a_body_too_large_for_the_device_is_refused_before_allocating(monkeypatch):
+    """The estimate (per bond slot 8 B of partner index and search scratch plus 4 B of plastic
+    stretch, per point 300 B) against the device's free memory: refused with both numbers."""
+    import warp_pd.memory as memory
+    from warp_pd.errors import WarpPdError
+    from warp_pd.model import build_model
+
+    cfg = load_scenario("ice_column").config
+    need = memory.estimate_bytes(cfg)
+    assert need == 24_300 * 122 * (8 + 4) + 24_300 * 300  # m = 3: 122 bonds an interior point
+    monkeypatch.setattr(memory, "free_bytes", lambda device: need)  # 90% of it is usable: too little
+    with pytest.raises(WarpPdError, match="need about 0.04 GB"):
+        build_model(cfg, "cpu")

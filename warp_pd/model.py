@@ -17,6 +17,7 @@ from .geometry import boundary_sets, lattice_points, start_center, unit
 from .errors import WarpPdError
 from .kernels.fixed_point import MAX_POINTS, push_quantum_kg_m
 from .kernels.neighbors import build_bond_list
+from .memory import check_fits
 from .kernels.types import SCALARS, vec3_of
 from .surface import bond_factors
 
@@ -206,11 +207,12 @@ def build_model(config: Scenario, device: str, timings: dict | None = None) -> M
     neighbour search's wall time goes into `timings["neighbor_build_s"]` if given."""
     scalar = SCALARS[config.numerics.precision]
     body, mat = config.body, config.material
-    points = lattice_points(body)
-    n = len(points)
+    n = int(np.prod(body.shape))
     if n > MAX_POINTS:
         raise WarpPdError(f"{body.name}: {n:,} points; at most {MAX_POINTS:,} keep the damage sums exact "
                           "(kernels/fixed_point.py)")
+    check_fits(config, device)  # before anything is allocated
+    points = lattice_points(body)
     dx = body.dx
     delta = body.horizon_ratio * dx
 

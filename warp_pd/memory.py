@@ -1,0 +1,57 @@
+"""How much memory a model needs, told before anything is allocated, against what the device
+has: a body too large is refused with both numbers instead of failing inside an allocation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import warp as wp
+
+from .config import Scenario
+from .errors import WarpPdError
+
+# Bytes per point: x0, u, v (3 x 4 B each at fp32, 8 B at fp64), the lanes' accelerations
+# (up to 16 lanes on CUDA), counters and the host copies of x0 (float64) and masks.
+POINT_BYTES_FP32, POINT_BYTES_FP64 = 300, 500
+SHARE_OF_FREE = 0.9  # leave the rest for Warp's own buffers and the host's other needs
+
+
+def family_size(horizon_ratio: float) -> int:
+    """Bonds of an interior lattice point: integer offsets 0 < |k| <= m (m = delta / dx)."""
+    r = int(math.floor(horizon_ratio))
+    k = np.arange(-r, r + 1)
+    d2 = k[:, None, None] ** 2 + k[None, :, None] ** 2 + k[None, None, :] ** 2
+    return int(((d2 > 0) & (d2 <= horizon_ratio**2 * (1 + 1e-9))).sum())
+
+
+def estimate_bytes(config: Scenario) -> int:
+    """Memory of the model and state [bytes]: per bond slot the partner index (4 B) and its
+    neighbour search's scratch (4 B), the plastic stretch (4 or 8 B) where the material
+    yields, a flag (1 B) where it breaks and does not yield, the surface factor where on;
+    per point POINT_BYTES."""
+    body, mat = config.body, config.material
+    n = int(np.prod(body.shape))
+    wide = config.numerics.precision == "float64"
+    scalar = 8 if wide else 4
+    per_bond = 8 + (scalar if mat.plastic else 0) + (1 if mat.damage and not mat.plastic else 0)
+    per_bond += scalar if body.surface_correction != "none" else 0
+    return n * family_size(body.horizon_ratio) * per_bond + n * (POINT_BYTES_FP64 if wide else POINT_BYTES_FP32)
+
+
+def check_fits(config: Scenario, device: str) -> None:
+    """Refuse a model that would not fit the device's free memory."""
+    need = estimate_bytes(config)
+    free = free_bytes(device)
+    if free is not None and need > SHARE_OF_FREE * free:
+        n = int(np.prod(config.body.shape))
+        raise WarpPdError(f"{config.body.name}: {n:,} points with {family_size(config.body.horizon_ratio)} bonds each "
+                          f"need about {need / 1e9:,.2f} GB; {device} has {free / 1e9:,.2f} GB free. Use a coarser "
+                          "spacing, a smaller horizon_ratio, float32, or a larger device")
+
+
+def free_bytes(device: str) -> int | None:
+    try:
+        return int(wp.get_device(device).free_memory)
+    except (AttributeError, RuntimeError, ValueError):
+        return None
