@@ -67,11 +67,13 @@ def test_rerunning_a_finished_sweep_does_no_work(finished):
     assert {p: p.stat().st_mtime_ns for p in out.glob("*/summary.json")} == stamps
 
 
-def test_a_bad_value_fails_its_case_alone(tmp_path):
-    records = sweep(tmp_path, ["cylinders.structure.diameter_m=-1.0,2.0"])
-    assert [r["status"] for r in records] == ["failed", "ran"]
-    assert "diameter_m" in records[0]["error"] and "> 0" in records[0]["error"]
-    assert read_table(tmp_path)[1]["F_max_N"] > 0
+def test_a_bad_value_is_refused_before_any_case_runs(tmp_path):
+    from warp_pd.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="diameter_m") as err:
+        sweep(tmp_path / "sw", ["cylinders.structure.diameter_m=2.0,-1.0"])
+    assert "1 of 2 cases" in str(err.value) and "> 0" in str(err.value)
+    assert not (tmp_path / "sw").exists() or not any(p.is_dir() for p in (tmp_path / "sw").iterdir())
 
 
 def test_local_dask_cluster_gives_the_sequential_table(finished, tmp_path):

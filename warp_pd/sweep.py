@@ -276,7 +276,7 @@ class Sweep:
 
     def tasks(self) -> list[Task]:
         base = load_scenario(self.scenario, list(self.sets))
-        cases = make_cases(base, self.grid, self.sets, self.scenario, self.device)  # a case with a bad value fails alone, when it runs
+        cases = make_cases(base, self.grid, self.sets, self.scenario, self.device)  # each validated by run()
         threads = None
         if self.device == "cpu" and (self.workers > 1 or self.scheduler):
             threads = max(1, (os.cpu_count() or 1) // max(self.workers, 1))
@@ -286,9 +286,24 @@ class Sweep:
     def run(self, say=print) -> list[dict]:
         tasks = self.tasks()
         check_output_dir(self.out, "--out", must_be_empty=False)  # a sweep goes on in its folder
+        self._check_cases(tasks)
         self.out.mkdir(parents=True, exist_ok=True)
         with FolderLock(self.out, SWEEP_LOCK):  # one sweep at a time in a folder
             return self._run_locked(tasks, say)
+
+    @staticmethod
+    def _check_cases(tasks: list[Task]) -> None:
+        """Every case's scenario parses and validates, before the first case runs: a bad value in
+        the grid is refused now, not when its case is reached hours later."""
+        bad = []
+        for task in tasks:
+            try:
+                _load_case(task)
+            except WarpPdError as err:
+                bad.append(f"case {task.case.name}: {err}")
+        if bad:
+            raise ConfigError("--grid", f"{len(bad)} of {len(tasks)} cases are invalid; " + "; ".join(bad[:3])
+                              + (" ..." if len(bad) > 3 else ""))
 
     def _run_locked(self, tasks: list[Task], say) -> list[dict]:
         self._write_description(tasks)
