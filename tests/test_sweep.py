@@ -68,9 +68,9 @@ def test_rerunning_a_finished_sweep_does_no_work(finished):
 
 
 def test_a_bad_value_is_refused_before_any_case_runs(tmp_path):
-    from warp_pd.errors import ConfigError
+    from warp_pd.errors import WarpPdError
 
-    with pytest.raises(ConfigError, match="diameter_m") as err:
+    with pytest.raises(WarpPdError, match="diameter_m") as err:
         sweep(tmp_path / "sw", ["cylinders.structure.diameter_m=2.0,-1.0"])
     assert "1 of 2 cases" in str(err.value) and "> 0" in str(err.value)
     assert not (tmp_path / "sw").exists() or not any(p.is_dir() for p in (tmp_path / "sw").iterdir())

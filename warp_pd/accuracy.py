@@ -44,13 +44,17 @@ def bar_metrics(config: Scenario, data: dict) -> dict:
     t_arrive = d / c_theory
     tau = 2.0 * (xp[0] - fixed_edge) / c_theory
     win = (t >= t_arrive + 0.25 * tau) & (t <= t_arrive + 0.75 * tau)
+    length = face - fixed_edge
+    area = body.shape[1] * body.shape[2] * body.dx**2
+    late = t >= 2.0 * length / c_theory
+    if win.sum() < 3 or late.sum() < 3:
+        raise WarpPdError(f"the run ends at {t[-1] if len(t) else 0.0:.4g} s, before the bar's measurement windows "
+                          f"(the wave's passage until {t_arrive + 0.75 * tau:.4g} s, the static fit after "
+                          f"{2.0 * length / c_theory:.4g} s): give it a longer duration")
     slope, intercept = _fit_line(t[win], u[win])
     t0 = -intercept / slope
     c_measured = d / t0
     # Static stiffness: the force against the platen travel after the first round trip.
-    length = face - fixed_edge
-    area = body.shape[1] * body.shape[2] * body.dx**2
-    late = t >= 2.0 * length / c_theory
     k, _ = _fit_line(data["platen/displacement"][late], data["platen/force"][late])
     return {"wave_speed_m_s": (c_measured, c_theory),
             "stiffness_N_per_m": (k, mat.youngs_modulus_Pa * area / length),

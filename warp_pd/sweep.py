@@ -302,7 +302,7 @@ class Sweep:
             except WarpPdError as err:
                 bad.append(f"case {task.case.name}: {err}")
         if bad:
-            raise ConfigError("--grid", f"{len(bad)} of {len(tasks)} cases are invalid; " + "; ".join(bad[:3])
+            raise WarpPdError(f"{len(bad)} of {len(tasks)} cases are invalid, so none was run: " + "; ".join(bad[:3])
                               + (" ..." if len(bad) > 3 else ""))
 
     def _run_locked(self, tasks: list[Task], say) -> list[dict]:
