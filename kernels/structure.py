@@ -82,6 +82,7 @@ def advance_kernel(scalar):
         n_points: wp.int32,
         every: wp.int32,
         push_quantum: wp.float64,
+        commit: wp.int32,
         step: wp.array(dtype=wp.int32),
         sdof_state: wp.array(dtype=wp.float64),
         cylinder_push: wp.array(dtype=wp.int64),
@@ -110,8 +111,9 @@ def advance_kernel(scalar):
                       - (mass - half_c) * u_prev) / (mass + half_c)
             v_now = (u_next - u_prev) / (wp.float64(2.0) * dt)
             a_now = (u_next - wp.float64(2.0) * u_now + u_prev) / (dt * dt)
-            sdof_state[0] = u_now
-            sdof_state[1] = u_next
+            if commit != 0:
+                sdof_state[0] = u_now
+                sdof_state[1] = u_next
         n_cylinders = center0.shape[0]
         if n % every == 0:
             row = (n / every) % history.shape[0]
@@ -133,6 +135,8 @@ def advance_kernel(scalar):
             for p in range(probe_index.shape[0]):
                 history[row, wp.static(R.FIXED) + 2 * n_cylinders + p] = wp.dot(wp.vec3d(u[probe_index[p]]),
                                                                             probe_direction[p])
+        if commit == 0:  # the row only: the state stays at step n
+            return
         t_next = t + dt
         for b in range(n_cylinders):
             c = center0[b] + velocity[b] * t_next
@@ -147,15 +151,16 @@ def advance_kernel(scalar):
     return advance_structures
 
 
-def advance(model: ModelArrays, state: StateArrays, dt_s: float, every: int) -> None:
+def advance(model: ModelArrays, state: StateArrays, dt_s: float, every: int, commit: bool = True) -> None:
     """The oscillator to u_s(n+1) under F(n), row n of the series if n is a multiple of
-    `every`, the cylinders to t(n+1)."""
+    `every`, the cylinders to t(n+1); with `commit` False only the row (the state stays)."""
     c = model.cylinders
     wp.launch(
         advance_kernel(model.scalar),
         dim=1,
         inputs=[float(dt_s), c.sdof_cylinder, c.mass_kg, c.stiffness_N_m, c.damping_N_s_m,
-                c.center0, c.velocity, c.load_direction, model.n_points, int(every), model.push_quantum_kg_m],
+                c.center0, c.velocity, c.load_direction, model.n_points, int(every), model.push_quantum_kg_m,
+                int(commit)],
         outputs=[state.step, state.sdof_state, state.cylinder_push, state.contacts, state.cylinder_center,
                  state.broken_total, state.damage_sum, state.u, model.probe_index, model.probe_direction,
                  state.history],

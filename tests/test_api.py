@@ -29,7 +29,7 @@ def test_run_returns_the_summary_and_the_series(device, tmp_path):
     sc = warp_pd.load("bar", {"time.duration_s": 0.001, "output.snapshot_interval_s": 0.0})
     run = warp_pd.run(sc, device=device, out=tmp_path / "run")
     assert run.summary["steps"] == 100 and run.summary["device"] == device
-    assert len(run.time_s) == 100 and np.allclose(np.diff(run.time_s), sc.config.time.dt_s)
+    assert len(run.time_s) == 101 and np.allclose(np.diff(run.time_s), sc.config.time.dt_s)  # t = 0 ... 100 dt
     # the platen pushes the bar: a load on it from the first contact
     assert run.series["platen/force"].max() > 0
     again = warp_pd.open_run(tmp_path / "run")

@@ -38,10 +38,11 @@ def test_short_run_writes_every_output(runs, device):
     assert on_disk["F_max_N"] > 0  # the structure was hit
     with h5py.File(f"{out}/results.h5", "r") as f:
         t = f["time"][:]
-        assert len(t) == 300 and np.allclose(np.diff(t), 1e-4)
+        # rows at t = 0, dt, ..., 300 dt: the series ends at the final state, as the snapshots do
+        assert len(t) == 301 and np.allclose(np.diff(t), 1e-4) and t[-1] == pytest.approx(0.03)
         for name in ["structure/force", "structure/u", "structure/v", "structure/a", "ice/damage_mean",
                      "ice/broken_bonds"]:
-            assert f[name].shape == (300,) and "units" in f[name].attrs
+            assert f[name].shape == (301,) and "units" in f[name].attrs
         assert f["structure/force"][:].max() == pytest.approx(on_disk["F_max_N"])
         assert "[cylinders.structure]" in f.attrs["scenario_toml"]
         assert f.attrs["dt_stable_s"] == pytest.approx(on_disk["dt_stable_s"])
@@ -99,7 +100,7 @@ def test_stats_command_reproduces_the_summary(runs, device):
     rows = [line for line in result.output.splitlines() if line.startswith("| ")]
     last = rows[-1].strip("|").split("|")
     assert "points relocated per row" in result.output
-    assert float(last[0]) == pytest.approx(DURATION - 1e-4)
+    assert float(last[0]) == pytest.approx(DURATION)
     assert float(last[2]) == pytest.approx(summary["F_mean_N"], rel=1e-3)  # 4 significant digits
 
 

@@ -66,6 +66,13 @@ class SeriesFlush(Operation):
         self.state, self.record, self.writer = state, record, writer
         self.every, self.period, self.flushed = every, period, flushed
 
+    def append_row_of(self, step: int) -> None:
+        """The ring's row of `step` (a multiple of the interval, written but not yet flushed)."""
+        row = (step // self.every) % self.state.history.shape[0]
+        cols = self.record.layout.columns(self.state.history.numpy()[row:row + 1].copy())
+        self.record.append(cols)
+        self.writer.append(cols)
+
     def act(self, span: Span) -> None:
         start, end, every = self.flushed, span.done, self.every
         self.flushed = end
@@ -190,15 +197,15 @@ class WallClock:
 
 class Checkpoints(Operation):
     """A checkpoint at the first flush after every `every_s` wall seconds; `save` also on demand
-    (a stop). At the end, one more where any was written or `at_end` asks for it: a run too
+    (a stop). At the end, one more where any was written or `save_at_end` asks for it: a run too
     short to reach the default interval leaves no checkpoint behind."""
 
     def __init__(self, out: Path, state, record: SeriesRecord, attrs: dict, snapshots: Snapshots | None,
-                 clock: WallClock, every_s: float | None, period: int, at_end: bool = True):
+                 clock: WallClock, every_s: float | None, period: int, save_at_end: bool = True):
         self.out, self.state, self.record, self.attrs, self.snapshots = out, state, record, attrs, snapshots
         self.clock, self.every_s, self.period = clock, every_s, period if every_s else 0
         self.last = time.perf_counter()
-        self.at_end, self.saved = at_end, 0
+        self.save_at_end, self.saved = save_at_end, 0
 
     def act(self, span: Span) -> None:
         now = time.perf_counter()
@@ -207,7 +214,7 @@ class Checkpoints(Operation):
             self.last = now
 
     def finish(self, span: Span) -> None:
-        if self.every_s and (self.saved or self.at_end):
+        if self.every_s and (self.saved or self.save_at_end):
             self.save(span.done)
 
     def save(self, step: int) -> None:

@@ -77,6 +77,22 @@ class Solver:
         if contact:
             check_skin(m, state)  # flag a rebuild of the pair list for the next step
 
+    def record_final_row(self, state: State, dt_s: float) -> None:
+        """Row n of the series for the state the run ends in, t(n) = n dt, where n is a multiple
+        of the recording interval: the first half of step n+1 (forces at u(n), which breaks
+        and yields exactly the bonds step n+1 would, so a step taken after it does the same),
+        the row written, nothing advanced."""
+        m, plan = self.model, self.plan
+        contact = m.short_range is not None
+        if contact:
+            update_pair_list(m, state)
+        eval_bond_forces(m, state, plan)
+        if contact:
+            eval_contact_forces(m, state, plan, dt_s)
+        for output, first in zip(self.device_columns, self._first_columns):
+            output.record(m, state, plan, self.record_every, first)
+        advance(m, state, dt_s, self.record_every, commit=False)
+
     def close(self) -> None:
         self.plan.close()
 
