@@ -187,3 +187,20 @@ def test_fields_shows_defaults_and_required():
     assert rows["material.poisson_ratio"].split()[2] == "0.25"
     assert rows["output.checkpoint_every_s"].split()[2] == "300"
     assert rows["body.surface_correction"].split()[2] == '"none"'
+
+
+@pytest.mark.parametrize("args, words", [
+    (["bench", "--sizes", "-5"], "--sizes"),
+    (["bench", "--min-time", "0", "--no-ice"], "--min-time"),
+    (["sweep", "bar", "--grid", "time.duration_s=0.001", "--workers", "-3", "--out", "OUT"], "--workers"),
+    (["scenario", "bar", "--checkpoint-every", "-5", "--out", "OUT"], "--checkpoint-every"),
+    (["scenario", "bar", "--checkpoint-every", "nan", "--out", "OUT"], "--checkpoint-every"),
+    (["scenario", "bar", "--duration", "inf", "--out", "OUT"], "time.duration_s"),
+    (["scenario", "bar", "--set", 'scenario.name="../escape"', "--out", "OUT"], "scenario.name"),
+    (["resume", "OUT"], "no run directory"),
+])
+def test_hostile_option_values_are_refused_in_one_line(tmp_path, args, words):
+    out = tmp_path / "out"
+    result = run_cli(*[str(out) if a == "OUT" else a for a in args])
+    assert_one_line_refusal(result)
+    assert words in result.stderr and not out.exists()

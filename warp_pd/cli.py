@@ -19,6 +19,19 @@ def _fail(err: Exception) -> None:
     raise typer.Exit(code=getattr(err, "exit_code", 2))
 
 
+def _check_option(name: str, value, low: float = 0.0, strict: bool = True) -> None:
+    """Refuse an option value that is not a finite number above `low` (or at least it)."""
+    import math
+
+    values = value if isinstance(value, (list, tuple)) else [value]
+    for v in values:
+        if v is None:
+            continue
+        if not math.isfinite(v) or (v <= low if strict else v < low):
+            bound = f"> {low:g}" if strict else f">= {low:g}"
+            _fail(WarpPdError(f"{name} must be a finite number {bound}, got {v!r}"))
+
+
 def _version(value: bool) -> None:
     if value:
         from . import __version__
@@ -52,6 +65,7 @@ def scenario(
 
     try:
         loaded = with_duration(load_scenario(name, list(set_)), duration)
+        _check_option("--checkpoint-every", checkpoint_every, strict=False)
         summary = run_scenario(loaded, RunOptions(device=device, out_dir=out, quiet=quiet, dry_run=dry_run,
                                                   checkpoint_every_s=checkpoint_every))
         if plot_ and summary is not None:
@@ -81,6 +95,7 @@ def resume(
     from .runner import RunOptions
 
     try:
+        _check_option("--checkpoint-every", checkpoint_every, strict=False)
         resume_run(run_dir, RunOptions(device=device, quiet=quiet, checkpoint_every_s=checkpoint_every), force)
     except WarpPdError as err:
         _fail(err)
@@ -134,6 +149,7 @@ def stats(run_dir: Path = typer.Argument(..., help="a run directory (holding res
     from .io.run_files import read_run
     from .io.summary import dominant_frequency, load_statistics
 
+    _check_option("--until", list(until))
     try:
         run = read_run(run_dir)
     except WarpPdError as err:
@@ -181,6 +197,8 @@ def sweep(
 ):
     """Run every combination of a grid of values; rerunning skips the finished cases."""
     from .sweep import Sweep, parse_grid, report_failures
+
+    _check_option("--workers", workers, strict=False)
 
     try:
         sw = Sweep(name, parse_grid(list(grid)), out, list(set_), device, duration, workers, scheduler)
@@ -259,6 +277,12 @@ def bench(
     from .bench import HEADER, default_sizes, run_bench
     from .runner import resolve_device
 
+    _check_option("--sizes", list(sizes), 1, strict=False)
+    _check_option("--min-time", min_time)
+    _check_option("--numpy-max", numpy_max, strict=False)
+    _check_option("--lammps-max", lammps_max, strict=False)
+    _check_option("--lanes", list(lanes), strict=False)
+    _check_option("--peak-bandwidth", peak_bandwidth)
     try:
         dev = resolve_device(device)
         for p in precision:
