@@ -204,3 +204,10 @@ def test_hostile_option_values_are_refused_in_one_line(tmp_path, args, words):
     result = run_cli(*[str(out) if a == "OUT" else a for a in args])
     assert_one_line_refusal(result)
     assert words in result.stderr and not out.exists()
+
+
+def test_quiet_keeps_the_warnings_on_stderr(tmp_path):
+    # the bar's dt is above Eq 20's bound (below the sharp limit): a warning, even with --quiet
+    result = run_cli("scenario", "bar", "--duration", "0.001", "--out", str(tmp_path / "run"), "--quiet")
+    assert result.returncode == 0 and result.stdout == ""
+    assert result.stderr.startswith("warning: time.dt_s") and "Eq 20" in result.stderr

@@ -48,8 +48,7 @@ def estimate_step_time(stepper: Stepper, budget_s: float = 0.5) -> float:
     return elapsed / taken
 
 
-def cost_report(config: Scenario, model: Model, n_steps: int, steps: StableSteps, step_s: float,
-                warnings: list[str]) -> str:
+def cost_report(config: Scenario, model: Model, n_steps: int, steps: StableSteps, step_s: float) -> str:
     m, dt = model, config.time.dt_s
     lines = [
         f"scenario {config.scenario.name} on {m.device}: {m.n_points:,} points, "
@@ -60,7 +59,7 @@ def cost_report(config: Scenario, model: Model, n_steps: int, steps: StableSteps
         f"estimated wall time {step_s * n_steps:.1f} s ({step_s * 1e3:.3f} ms/step, "
         f"{m.n_bonds / step_s / 1e9:.3f} G bond updates/s)",
     ]
-    return "\n".join(lines + [f"warning: {w}" for w in warnings])
+    return "\n".join(lines)
 
 
 def energy_balance(config: Scenario, model: Model, state: State, work_J: float, structure: str | None,

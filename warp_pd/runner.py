@@ -156,8 +156,10 @@ class Run:
     def execute(self) -> dict | None:
         """A fresh run into a new output directory."""
         opts = self.options
+        for text in self.warnings:  # on stderr, --quiet or not
+            warn(text)
         _say(opts, cost_report(self.config, self.model, self.sched.n_steps, self.steps,
-                               estimate_step_time(self.stepper), self.warnings))
+                               estimate_step_time(self.stepper)))
         if opts.dry_run:
             return None
         out = _new_run_dir(self.config, opts)
@@ -176,6 +178,8 @@ class Run:
                       attrs: dict) -> dict:
         """Go on with a run from a checkpoint (its state arrays, time series and attributes) to
         its planned end (the caller holds the folder's lock: warp_pd/resume.py)."""
+        for text in self.warnings:
+            warn(text)
         arrays = fit_checkpoint(arrays, attrs, self.model, self.solver.plan, self.dt_s)
         for name, arr in self.state.saved_arrays().items():
             if name not in arrays or arrays[name].shape != arr.numpy().shape:
