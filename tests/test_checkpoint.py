@@ -365,7 +365,7 @@ def test_a_full_disk_stops_with_one_message_and_keeps_the_files(tmp_path):
                            "--set", "output.snapshot_interval_s=0"],
                           preexec_fn=small_files, capture_output=True, text=True, timeout=600)
     assert done.returncode == 2, done.stderr
-    lines = done.stderr.splitlines()
+    lines = [ln for ln in done.stderr.splitlines() if not ln.startswith("warning: ")]  # (the case's dt warning)
     assert len(lines) == 1 and "could not write" in lines[0] and "checkpoint.h5" in lines[0] and "MB needed" in lines[0]
     assert not list(out.glob("*.tmp"))
     with h5py.File(out / "results.h5", "r") as f:

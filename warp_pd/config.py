@@ -31,9 +31,9 @@ FRACTURE_ENERGY_FACTOR = {"constant": 9.0 / 5.0, "parabolic": 54.0 / 35.0}
 
 @dataclass(frozen=True, kw_only=True)
 class ScenarioInfo:
-    name: str = spec("short name of the scenario (letters, digits, '_', '-', '.'; it names run folders)",
-                     check=lambda v: None if re.fullmatch(r"[A-Za-z0-9_.-]{1,64}", v) and v not in (".", "..")
-                     else f"must be 1-64 letters, digits, '_', '-' or '.', got {v!r}")
+    name: str = spec("short name of the scenario (it names run folders: 1-64 characters, no path separators)",
+                     check=lambda v: None if re.fullmatch(r"[^/\\\x00-\x1f]{1,64}", v) and v not in (".", "..")
+                     else f"must be 1-64 characters with no '/', '\\' or control characters, got {v!r}")
     description: str = spec("one line saying what the scenario models", "")
     reference: str | None = spec("published results to print beside ours", None,
                                  choices=(None, "jia_ju_wang_table2"))
