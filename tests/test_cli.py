@@ -198,6 +198,16 @@ def test_fields_shows_defaults_and_required():
     (["scenario", "bar", "--duration", "inf", "--out", "OUT"], "time.duration_s"),
     (["scenario", "bar", "--set", 'scenario.name="../escape"', "--out", "OUT"], "scenario.name"),
     (["resume", "OUT"], "no run directory"),
+    (["study", "bar", "--vary", "body.horizon_ratio=", "--out", "OUT"], "at least one value"),
+    (["study", "bar", "--vary", "nonsense", "--out", "OUT"], "section.key=V1,V2"),
+    (["stats", "OUT"], "no results.h5"),
+    (["stats", "OUT", "--until", "nan"], "--until"),
+    (["plot", "OUT"], "no results.h5"),
+    (["check", "bar", "--set", "body.spacing_m=-1"], "body.spacing_m"),
+    (["check", "bar", "--set", "time.dt_s=1e9"], "time.dt_s"),
+    (["sweep", "bar", "--grid", "time.duration_s=", "--out", "OUT"], "at least one value"),
+    (["scenario", "bar", "--set", "body.points=[1e12, 3, 3]", "--out", "OUT"], "body.points"),
+    (["scenario", "bar", "--set", "time.dt_s=nan", "--out", "OUT"], "time.dt_s"),
 ])
 def test_hostile_option_values_are_refused_in_one_line(tmp_path, args, words):
     out = tmp_path / "out"
