@@ -56,3 +56,11 @@ def test_surface_correction_as_a_rung(tmp_path):
     none, energy = rows
     assert energy["wave_speed_m_s"] > none["wave_speed_m_s"]
     assert energy["wave_speed_m_s_error"] < 0.5 * none["wave_speed_m_s_error"]
+
+
+def test_pareto_front_keeps_the_points_nothing_beats():
+    from warp_pd.study import pareto_front
+
+    # (cost, error): 1 beats 3 (cheaper and more accurate); 0, 1, 2 each win somewhere
+    points = [(1.0, 0.5), (2.0, 0.1), (4.0, 0.01), (3.0, 0.2)]
+    assert pareto_front(points) == [0, 1, 2]

@@ -60,31 +60,47 @@ def write_study(out: Path, rows: list[dict]) -> list[Path]:
     return [out / "study.csv", out / "study.md", pareto_plot(out, rows)]
 
 
-def pareto_plot(out: Path, rows: list[dict]) -> Path:
-    """Wall time against error, one line per metric, each rung labelled with its settings."""
-    from .plots import _pyplot
+METRIC_NAMES = {"wave_speed_m_s": "bar wave speed", "stiffness_N_per_m": "stiffness", "probe_velocity_m_s": "probe velocity",
+                "P_fail_N": "failure load P_fail", "F_mean_N": "mean ice load F_mean", "F_max_N": "peak ice load F_max"}
 
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6.5, 4.5), constrained_layout=True)
+
+def pareto_front(points: list[tuple[float, float]]) -> list[int]:
+    """Indices of the points no other point beats on both cost and error, cheapest first."""
+    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1]))
+    front, best = [], float("inf")
+    for i in order:
+        if points[i][1] < best:
+            front.append(i)
+            best = points[i][1]
+    return front
+
+
+def pareto_plot(out: Path, rows: list[dict]) -> Path:
+    """Wall time against error, one colour per metric, the Pareto front of each drawn as a
+    line; the rungs are numbered on the plot and their settings listed beside it."""
+    from .plots import Figures
+
+    figs = Figures(out, "png", 150)
+    fig, ax = figs.new((9.5, 4.5))
     metrics = [k[:-len("_error")] for k in rows[0] if k.endswith("_error")] if rows else []
+    number = {r["case"]: k + 1 for k, r in enumerate(rows)}
     for name in metrics:
         pts = [(r["wall_s"], r[f"{name}_error"], r["case"]) for r in rows
                if r.get(f"{name}_error") is not None and r.get("wall_s")]
         pts = [p for p in pts if p[1] > 0]  # the reference rung itself has no error to plot
         if not pts:
             continue
-        ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o-", label=name)
+        label = METRIC_NAMES.get(name, name.replace("_", " "))
+        dots = ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o", ms=5, label=label)[0]
+        front = [pts[i] for i in pareto_front([(p[0], p[1]) for p in pts])]
+        ax.loglog([p[0] for p in front], [p[1] for p in front], "-", color=dots.get_color(), lw=1,
+                  label=f"{label}: Pareto front")
         for w, e, case in pts:
-            ax.annotate(case.split("-", 1)[1], (w, e), fontsize=6, alpha=0.7)
-    ax.set_xlabel("wall time of the run [s]")
-    ax.set_ylabel("relative error [-]")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    ax.set_title("cost against error")
-    path = out / "pareto.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+            ax.annotate(str(number[case]), (w, e), xytext=(3, 3), textcoords="offset points", fontsize=7)
+    key = "\n".join(f"{number[r['case']]}: {r['case'].split('-', 1)[-1]}" for r in rows)
+    ax.text(1.02, 0.0, "rungs\n" + key, transform=ax.transAxes, fontsize=7, va="bottom", family="monospace")
+    return figs.save(fig, ax, "pareto", r"wall time of the run [$\mathrm{s}$]", "relative error [-]",
+                     "cost against error (lower left is better)")
 
 
 def run_study(scenario: str, vary: list[str], out: Path, sets: list[str] | None = None, device: str = "cpu",
