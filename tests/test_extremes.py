@@ -100,3 +100,15 @@ def test_a_body_too_large_for_the_device_is_refused_before_allocating(monkeypatc
     monkeypatch.setattr(memory, "free_bytes", lambda device: need)  # 90% of it is usable: too little
     with pytest.raises(WarpPdError, match="need about 0.04 GB"):
         build_model(cfg, "cpu")
+
+
+def test_free_memory_is_known_on_the_cpu_without_psutil(monkeypatch):
+    """Warp's CPU free_memory reads 0 without psutil (a plain install has none): the host's own
+    figure is used, so no body is refused for want of it."""
+    import warp as wp
+
+    from warp_pd.memory import free_bytes
+
+    monkeypatch.setattr(type(wp.get_device("cpu")), "free_memory", property(lambda self: 0))
+    free = free_bytes("cpu")
+    assert free is None or free > 100 * 2**20

@@ -4,6 +4,7 @@ has: a body too large is refused with both numbers instead of failing inside an 
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import warp as wp
@@ -51,7 +52,30 @@ def check_fits(config: Scenario, device: str) -> None:
 
 
 def free_bytes(device: str) -> int | None:
+    """Free memory of the device [bytes]; None where it cannot be told. On the CPU the kernel's
+    MemAvailable (Warp's own figure needs psutil and reads 0 without it)."""
     try:
-        return int(wp.get_device(device).free_memory)
+        dev = wp.get_device(device)
+    except (RuntimeError, ValueError):
+        return None
+    if dev.is_cpu:
+        return _host_available_bytes()
+    try:
+        free = int(dev.free_memory)
     except (AttributeError, RuntimeError, ValueError):
+        return None
+    return free if free > 0 else None
+
+
+def _host_available_bytes() -> int | None:
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
         return None
