@@ -1,6 +1,7 @@
 """Bad input exits non-zero with one short message naming the field, no traceback, and no
 output directory left behind."""
 
+import json
 import subprocess
 import sys
 import textwrap
@@ -221,3 +222,10 @@ def test_quiet_keeps_the_warnings_on_stderr(tmp_path):
     result = run_cli("scenario", "bar", "--duration", "0.001", "--out", str(tmp_path / "run"), "--quiet")
     assert result.returncode == 0 and result.stdout == ""
     assert result.stderr.startswith("warning: time.dt_s") and "Eq 20" in result.stderr
+
+
+def test_short_flags_for_the_common_options(tmp_path):
+    out = tmp_path / "run"
+    result = run_cli("scenario", "bar", "-d", "cpu", "-o", str(out), "-s", "time.duration_s=0.001", "-q")
+    assert result.returncode == 0, result.stderr
+    assert json.loads((out / "summary.json").read_text())["steps"] == 100

@@ -49,11 +49,11 @@ def _main(version: bool = typer.Option(False, "--version", "-V", callback=_versi
 @app.command()
 def scenario(
     name: str = typer.Argument(..., help="built-in scenario name or path to a TOML file"),
-    device: str = typer.Option("cpu", help="cpu, cuda or cuda:N"),
-    out: Optional[Path] = typer.Option(None, help="output directory (default runs/<scenario>-<timestamp>)"),
+    device: str = typer.Option("cpu", "--device", "-d", help="cpu, cuda or cuda:N"),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="output directory (default runs/<scenario>-<timestamp>)"),
     duration: Optional[float] = typer.Option(None, help="simulated duration [s], overrides time.duration_s"),
-    set_: List[str] = typer.Option([], "--set", help="override a field: section.key=value (TOML value)"),
-    quiet: bool = typer.Option(False, help="no progress bar or report"),
+    set_: List[str] = typer.Option([], "--set", "-s", help="override a field: section.key=value (TOML value)"),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar or report"),
     dry_run: bool = typer.Option(False, help="build, check and estimate the cost, then stop"),
     plot_: bool = typer.Option(False, "--plot", help="write the run's figures into RUN_DIR/plots/ at the end"),
     checkpoint_every: Optional[float] = typer.Option(
@@ -85,9 +85,9 @@ def scenario(
 @app.command()
 def resume(
     run_dir: Path = typer.Argument(..., help="the directory of an interrupted run"),
-    device: str = typer.Option("cpu", help="cpu, cuda or cuda:N"),
+    device: str = typer.Option("cpu", "--device", "-d", help="cpu, cuda or cuda:N"),
     force: bool = typer.Option(False, help="resume even if the scenario or warp-pd version changed"),
-    quiet: bool = typer.Option(False, help="no progress bar or report"),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="no progress bar or report"),
     checkpoint_every: Optional[float] = typer.Option(None, help="wall-clock seconds between checkpoints"),
 ):
     """Continue an interrupted run from its last checkpoint to its planned end."""
@@ -118,8 +118,8 @@ def scenarios():
 
 @app.command()
 def check(path: str = typer.Argument(..., help="built-in scenario name or path to a TOML file"),
-          set_: List[str] = typer.Option([], "--set", help="override a field: section.key=value"),
-          device: str = typer.Option("cpu", help="the device whose limits to check against (cpu, cuda or cuda:N)")):
+          set_: List[str] = typer.Option([], "--set", "-s", help="override a field: section.key=value"),
+          device: str = typer.Option("cpu", "--device", "-d", help="the device whose limits to check against (cpu, cuda or cuda:N)")):
     """Validate a scenario without running it: its fields, and every refusal a run would make
     before its first step (the lattice and its boundary, the cylinders, the stable time step)."""
     from .config import load_scenario
@@ -187,9 +187,9 @@ def sweep(
     name: str = typer.Argument(..., help="built-in scenario name or path to a TOML file"),
     grid: List[str] = typer.Option(..., help="a swept field: section.key=V1,V2,... (TOML values); "
                                    "body.layers=3,4 or body.thickness_m=0.26,0.35 set the ice thickness"),
-    out: Path = typer.Option(..., help="sweep directory: one run directory per case, sweep.csv, sweep.h5"),
-    set_: List[str] = typer.Option([], "--set", help="override a field in every case: section.key=value"),
-    device: str = typer.Option("cpu", help="cpu, cuda or cuda:N (on a cluster: each worker's own device)"),
+    out: Path = typer.Option(..., "--out", "-o", help="sweep directory: one run directory per case, sweep.csv, sweep.h5"),
+    set_: List[str] = typer.Option([], "--set", "-s", help="override a field in every case: section.key=value"),
+    device: str = typer.Option("cpu", "--device", "-d", help="cpu, cuda or cuda:N (on a cluster: each worker's own device)"),
     duration: Optional[float] = typer.Option(None, help="simulated duration of every case [s]"),
     workers: int = typer.Option(0, help="run this many cases at once on a local Dask cluster"),
     scheduler: Optional[str] = typer.Option(None, help="address of a running Dask scheduler, tcp://host:port"),
@@ -221,9 +221,9 @@ def study(
     vary: List[str] = typer.Option(..., help="a ladder: section.key=V1,V2,... coarse to fine (the last rung is the "
                                    "reference where no closed form exists); also body.spacing_m and "
                                    "time.dt_fraction (of the sharp stable limit)"),
-    out: Path = typer.Option(..., help="study directory: one run per rung, study.csv, study.md, pareto.png"),
-    set_: List[str] = typer.Option([], "--set", help="override a field in every rung: section.key=value"),
-    device: str = typer.Option("cpu", help="cpu, cuda or cuda:N"),
+    out: Path = typer.Option(..., "--out", "-o", help="study directory: one run per rung, study.csv, study.md, pareto.png"),
+    set_: List[str] = typer.Option([], "--set", "-s", help="override a field in every rung: section.key=value"),
+    device: str = typer.Option("cpu", "--device", "-d", help="cpu, cuda or cuda:N"),
     duration: Optional[float] = typer.Option(None, help="simulated duration of every rung [s]"),
 ):
     """Cost against accuracy over a ladder of settings, against closed forms or the finest rung."""
@@ -259,7 +259,7 @@ def plot(run_dir: Path = typer.Argument(..., help="a run directory (results.h5) 
 
 @app.command()
 def bench(
-    device: str = typer.Option("cpu", help="cpu, cuda or cuda:N"),
+    device: str = typer.Option("cpu", "--device", "-d", help="cpu, cuda or cuda:N"),
     sizes: List[int] = typer.Option([], help="lattice block sizes in points (default 1e4, 1e5; up to 1e7 on CUDA)"),
     precision: List[str] = typer.Option(["float32", "float64"], help="float32 and/or float64"),
     json_: Optional[Path] = typer.Option(None, "--json", help="write the records to this JSON file"),
