@@ -64,3 +64,14 @@ def test_pareto_front_keeps_the_points_nothing_beats():
     # (cost, error): 1 beats 3 (cheaper and more accurate); 0, 1, 2 each win somewhere
     points = [(1.0, 0.5), (2.0, 0.1), (4.0, 0.01), (3.0, 0.2)]
     assert pareto_front(points) == [0, 1, 2]
+
+
+def test_the_terminal_table_fits_80_columns():
+    from warp_pd.study import terminal_table
+
+    rows = [{"case": f"00{k}-spacing_m=0.0125-dt_fraction=0.5-micromodulus=parabolic", "wall_s": 12.5 * k,
+             "wave_speed_m_s_error": 0.1 / k, "stiffness_N_per_m_error": 0.2 / k, "probe_velocity_m_s_error": None,
+             "P_fail_N_error": 0.05} for k in range(1, 6)]
+    table = terminal_table(rows)
+    assert max(len(line) for line in table.splitlines()) <= 80
+    assert "wave speed" in table and "10 %" in table and "     5  spacing_m=0.0125" in table

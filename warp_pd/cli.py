@@ -234,7 +234,9 @@ def study(
                                 say=lambda text: typer.echo(text, err=True))
     except WarpPdError as err:
         _fail(err)
-    typer.echo((out / "study.md").read_text())
+    from .study import terminal_table
+
+    typer.echo(terminal_table(rows))
     for p in paths:
         typer.echo(f"written: {p}")
     if any(r["status"] == "failed" for r in rows):

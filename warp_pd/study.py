@@ -8,6 +8,7 @@ values coarse to fine (for fp32 vs fp64, give float64 last).
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 from .accuracy import case_metrics
@@ -62,6 +63,27 @@ def write_study(out: Path, rows: list[dict]) -> list[Path]:
 
 METRIC_NAMES = {"wave_speed_m_s": "bar wave speed", "stiffness_N_per_m": "stiffness", "probe_velocity_m_s": "probe velocity",
                 "P_fail_N": "failure load P_fail", "F_mean_N": "mean ice load F_mean", "F_max_N": "peak ice load F_max"}
+
+
+SHORT_NAMES = {"wave_speed_m_s": "wave speed", "stiffness_N_per_m": "stiffness", "probe_velocity_m_s": "probe vel.",
+               "P_fail_N": "P_fail", "F_mean_N": "F_mean", "F_max_N": "F_max"}
+
+
+def terminal_table(rows: list[dict], width: int = 80) -> str:
+    """The study for a terminal: rung number and settings, wall time and each metric's error in
+    percent, within `width` columns (study.md has every column)."""
+    metrics = [k[:-len("_error")] for k in rows[0] if k.endswith("_error")] if rows else []
+    heads = ["#", "wall s"] + [SHORT_NAMES.get(m, m)[:12] for m in metrics]
+    lines = ["  ".join(f"{h:>12}" if k > 1 else f"{h:>6}" for k, h in enumerate(heads))]
+    for k, r in enumerate(rows, start=1):
+        cells = [f"{k:>6}", f"{_fmt(r.get('wall_s')):>6}"]
+        cells += [f"{'-' if r.get(m + '_error') is None else format(100 * r[m + '_error'], '.3g') + ' %':>12}"
+                  for m in metrics]
+        lines.append("  ".join(cells))
+    lines.append("rungs:")
+    lines += [f"{k:>6}  {r['case'].split('-', 1)[-1]}" for k, r in enumerate(rows, start=1)]
+    return "\n".join(textwrap.fill(line, width, subsequent_indent=" " * 8) if len(line) > width else line
+                     for line in lines)
 
 
 def pareto_front(points: list[tuple[float, float]]) -> list[int]:
