@@ -96,3 +96,14 @@ def test_sweep_plots_the_paper_figures(finished):
     assert {"forces_vs_diameter.png", "forces_vs_thickness.png", "displacements_vs_diameter.png",
             "pressure_vs_area.png", "peak_ratio_vs_speed_over_thickness.png"} <= names
     assert all((out / "plots" / n).stat().st_size > 1000 for n in names)
+
+
+def test_a_sweep_of_any_field_has_figures(tmp_path):
+    """A sweep that varies no D, T or v0 (the bar over its duration) still plots each metric
+    against the swept field, with generic labels."""
+    from warp_pd.sweep_plots import plot_sweep
+
+    Sweep("bar", parse_grid(["time.duration_s=0.002,0.003"]), tmp_path, ["output.snapshot_interval_s=0.0"]).run(
+        say=lambda text: None)
+    names = {p.name for p in plot_sweep(tmp_path)}
+    assert "F_max_N_vs_time_duration_s.png" in names

@@ -19,6 +19,9 @@ from .sweep import read_table
 
 AXES = {"D_m": ("structure diameter D [m]", "diameter"), "T_m": ("ice thickness T [m]", "thickness"),
         "v0_m_s": ("ice speed v0 [m/s]", "speed")}
+# The same axes for a scene that is not ice against a structure (a bar, a beam swept the same way).
+GENERIC_AXES = {"D_m": ("cylinder diameter D [m]", "diameter"), "T_m": ("body thickness T [m]", "thickness"),
+                "v0_m_s": ("cylinder speed v0 [m/s]", "speed")}
 
 
 def _varying(rows: list[dict], key: str) -> bool:
@@ -63,6 +66,20 @@ def _is_paper_sweep(sweep_dir: Path) -> bool:
         return False
 
 
+def _is_ice(sweep_dir: Path) -> bool:
+    """The swept scenario is level ice against a vertical structure (ISO 19906's scene)."""
+    import json
+
+    from .config import load_scenario
+    from .iso19906 import ice_geometry
+
+    try:
+        name = json.loads((sweep_dir / "sweep.json").read_text())["scenario"]
+        return ice_geometry(load_scenario(name).config) is not None
+    except (OSError, KeyError, ValueError, WarpPdError):
+        return False
+
+
 def plot_sweep(sweep_dir: Path, fmt: str = "png", dpi: int = 150) -> list[Path]:
     sweep_dir = Path(sweep_dir)
     rows = [r for r in read_table(sweep_dir) if r.get("status") != "failed" and r.get("F_max_N") is not None]
@@ -78,10 +95,12 @@ def plot_sweep(sweep_dir: Path, fmt: str = "png", dpi: int = 150) -> list[Path]:
         draw(ax)
         figs.save(fig, ax, name.rsplit(".", 1)[0], xlabel, ylabel, title)
 
-    for x_key, (xlabel, word) in AXES.items():
+    axes = AXES if paper or _is_ice(sweep_dir) else GENERIC_AXES
+    load = "ice force" if axes is AXES else "load on the cylinder"
+    for x_key, (xlabel, word) in axes.items():
         if not _varying(rows, x_key):
             continue
-        figure(f"forces_vs_{word}.png", xlabel, r"horizontal ice force [$\mathrm{kN}$]", f"ice force against {word}",
+        figure(f"forces_vs_{word}.png", xlabel, load + r" [$\mathrm{kN}$]", f"{load} against {word}",
                lambda ax: (_lines(ax, rows, x_key, "F_max_N", "F_max", 1e-3, "o"),
                            _lines(ax, rows, x_key, "F_mean_N", "F_mean", 1e-3, "s"),
                            paper and _paper(ax, x_key, "F_max_N", "F_max", 1e-3, "o"),
@@ -115,10 +134,32 @@ def plot_sweep(sweep_dir: Path, fmt: str = "png", dpi: int = 150) -> list[Path]:
                "peak-to-mean load ratio against v0/T",
                lambda ax: ax.plot(ratio[order], peak[order], "o-", label="warp-pd"))
     if _varying(rows, "v0_m_s") and has["velocity_coefficient"]:
-        figure("velocity_coefficient_vs_speed.png", AXES["v0_m_s"][0], "mean |v| / v0 [-]",
-               "velocity coefficient against ice speed",
+        figure("velocity_coefficient_vs_speed.png", axes["v0_m_s"][0], "mean |v| / v0 [-]",
+               f"velocity coefficient against {axes['v0_m_s'][0].split(' v0')[0]}",
                lambda ax: (_lines(ax, rows, "v0_m_s", "velocity_coefficient", "velocity coefficient", 1.0, "o"),
                            paper and _paper(ax, "v0_m_s", "velocity_coefficient", "velocity coefficient", 1.0, "o")))
+    for key in _swept_keys(sweep_dir):  # every metric against every other swept field
+        xs = [r.get(key) for r in rows]
+        if not all(isinstance(x, float) for x in xs) or len(set(xs)) < 2:
+            continue
+        for metric, label, scale, unit in (("F_max_N", "F_max", 1e-3, "kN"), ("F_mean_N", "F_mean", 1e-3, "kN"),
+                                           ("P_fail_N", "P_fail", 1.0, "N"), ("broken_bonds", "broken bonds", 1.0, "-")):
+            if all(r.get(metric) is not None for r in rows):
+                order = sorted(range(len(rows)), key=lambda i: xs[i])
+                figure(f"{metric}_vs_{key.replace('.', '_')}.png", key, f"{label} [{unit}]", f"{label} against {key}",
+                       lambda ax, m=metric, sc=scale, lb=label: ax.plot([xs[i] for i in order],
+                                                                        [rows[i][m] * sc for i in order], "o-",
+                                                                        label=f"warp-pd {lb}"))
     if not written:
-        raise WarpPdError(f"{sweep_dir}: no swept D, T or v0 to plot against")
+        raise WarpPdError(f"{sweep_dir}: nothing numeric was swept to plot against")
     return written
+
+
+def _swept_keys(sweep_dir: Path) -> list[str]:
+    """The grid's keys from sweep.json (the fields swept, as the table names its columns)."""
+    import json
+
+    try:
+        return [k for k, _ in json.loads((sweep_dir / "sweep.json").read_text())["grid"]]
+    except (OSError, KeyError, ValueError):
+        return []
