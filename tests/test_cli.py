@@ -209,10 +209,14 @@ def test_fields_shows_defaults_and_required():
     (["sweep", "bar", "--grid", "time.duration_s=", "--out", "OUT"], "at least one value"),
     (["scenario", "bar", "--set", "body.points=[1e12, 3, 3]", "--out", "OUT"], "body.points"),
     (["scenario", "bar", "--set", "time.dt_s=nan", "--out", "OUT"], "time.dt_s"),
+    (["check", "bar", "--set", "time.duration_s=1e300"], "at most 2,147,483,647"),
+    (["check", "LATIN1"], "not UTF-8"),
 ])
 def test_hostile_option_values_are_refused_in_one_line(tmp_path, args, words):
     out = tmp_path / "out"
-    result = run_cli(*[str(out) if a == "OUT" else a for a in args])
+    latin1 = tmp_path / "latin1.toml"
+    latin1.write_bytes(GOOD.replace("tiny", "t\xe9").encode("latin-1"))
+    result = run_cli(*[str(out) if a == "OUT" else str(latin1) if a == "LATIN1" else a for a in args])
     assert_one_line_refusal(result)
     assert words in result.stderr and not out.exists()
 

@@ -467,7 +467,10 @@ def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Load
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():
             raise ConfigError("scenario", f"file not found: {name_or_path}")
-        text, source = path.read_text(), str(path.resolve())
+        try:
+            text, source = path.read_text(encoding="utf-8"), str(path.resolve())
+        except UnicodeDecodeError as err:
+            raise ConfigError("scenario", f"{name_or_path} is not UTF-8 text ({err.reason} at byte {err.start})") from None
     elif name_or_path in builtin_names():
         text, source = builtin_text(name_or_path), f"builtin:{name_or_path}"
     else:

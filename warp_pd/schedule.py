@@ -7,6 +7,7 @@ import math
 from dataclasses import dataclass
 
 from .config import Scenario
+from .errors import WarpPdError
 
 
 @dataclass(frozen=True)
@@ -20,9 +21,15 @@ class Schedule:
     block: int  # steps per device block (a CUDA graph), dividing both trigger intervals
 
 
+MAX_STEPS = 2**31 - 1
+
+
 def schedule(config: Scenario) -> Schedule:
     dt = config.time.dt_s
     n_steps = max(1, int(round(config.time.duration_s / dt)))
+    if n_steps > MAX_STEPS:  # the device's step counter is an int32
+        raise WarpPdError(f"time.duration_s = {config.time.duration_s:g} s is {n_steps:.3g} steps of {dt:g} s; "
+                          f"a run takes at most {MAX_STEPS:,}")
     every = config.output.series_every_steps
     flush = max(1, int(round(config.output.flush_interval_s / dt)))
     flush = every * math.ceil(flush / every)
