@@ -118,6 +118,9 @@ def test_plot_writes_the_ice_figures(runs, device):
     if vtk_writer.available():
         assert "damage_top_view.png" in names  # the run has snapshots and its ice breaks
     assert all(p.stat().st_size > 10_000 for p in written)
+    if vtk_writer.available():  # the damage map at chosen times: one panel per time asked for
+        picked = plot_run(Path(runs[device][0]["run_dir"]), damage_times_s=[0.03, 0.01])
+        assert any(p.name == "damage_top_view.png" for p in picked)
     # vector formats too, at the resolution asked for
     svg = plot_run(Path(runs[device][0]["run_dir"]), "svg", 100)
     assert all(p.suffix == ".svg" and p.read_text().lstrip().startswith("<?xml") for p in svg)

@@ -246,14 +246,17 @@ def study(
 @app.command()
 def plot(run_dir: Path = typer.Argument(..., help="a run directory (results.h5) or a sweep directory (sweep.csv)"),
          format_: str = typer.Option("png", "--format", "-f", help="png, pdf or svg"),
-         dpi: int = typer.Option(150, help="resolution of raster figures [dots per inch]")):
+         dpi: int = typer.Option(150, help="resolution of raster figures [dots per inch]"),
+         damage_at: List[float] = typer.Option([], "--damage-at", help="times of the damage maps [s] (the "
+                                               "snapshots nearest them; default: four spread over the run)")):
     """Write the figures of a run or a sweep into DIR/plots/, the references beside ours."""
     from .plots import plot_run
     from .sweep_plots import plot_sweep
 
     try:
         is_sweep = (run_dir / "sweep.csv").is_file()
-        for path in (plot_sweep(run_dir, format_, dpi) if is_sweep else plot_run(run_dir, format_, dpi)):
+        for path in (plot_sweep(run_dir, format_, dpi) if is_sweep
+                     else plot_run(run_dir, format_, dpi, list(damage_at) or None)):
             typer.echo(str(path))
     except WarpPdError as err:
         _fail(err)

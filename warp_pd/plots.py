@@ -74,8 +74,9 @@ class Figures:
         return path
 
 
-def plot_run(run_dir: Path, fmt: str = "png", dpi: int = 150) -> list[Path]:
-    """Write the figures of one run into RUN_DIR/plots/ and return their paths."""
+def plot_run(run_dir: Path, fmt: str = "png", dpi: int = 150, damage_times_s: list[float] | None = None) -> list[Path]:
+    """Write the figures of one run into RUN_DIR/plots/ and return their paths; the damage map
+    at the snapshots nearest `damage_times_s` (default: up to four spread over the run)."""
     run = read_run(run_dir)
     config, data, summary = run.config, run.series, run.summary or {}
     figs = Figures(run.run_dir / "plots", fmt, dpi)
@@ -88,7 +89,7 @@ def plot_run(run_dir: Path, fmt: str = "png", dpi: int = 150) -> list[Path]:
     name = config.structure_name
     if name is not None and f"{name}/u" in data:
         _structure(figs, config, data, t, summary, name)
-    _damage_maps(figs, run.run_dir, config)
+    _damage_maps(figs, run.run_dir, config, damage_times_s)
     return figs.written
 
 
@@ -211,9 +212,9 @@ def _beam(figs: Figures, config, data, t, summary: dict) -> None:
               f"{config.scenario.name}: deflection against time")
 
 
-def _damage_maps(figs: Figures, run_dir: Path, config) -> None:
-    """The damage seen from above (+z) at up to four snapshot times: per lattice column, the
-    largest damage through the thickness."""
+def _damage_maps(figs: Figures, run_dir: Path, config, wanted_s: list[float] | None = None) -> None:
+    """The damage seen from above (+z) at up to four snapshot times (or those nearest the times
+    wanted): the most damaged point of each lattice column drawn on top."""
     from .io import vtk_writer
 
     snaps = sorted((run_dir / "snapshots").glob(f"{config.body.name}_*.vtp"))
@@ -221,24 +222,34 @@ def _damage_maps(figs: Figures, run_dir: Path, config) -> None:
         return
     import pyvista
 
-    picks = [snaps[int(round(i))] for i in np.linspace(0, len(snaps) - 1, min(4, len(snaps)))]
+    times = {name: t for t, _, name in vtk_writer.SnapshotWriter.read_entries(run_dir / "snapshots", 10**9)}
+    at = [times.get(f"step_{p.stem.rsplit('_', 1)[1]}.vtm", np.nan) for p in snaps]
+    if wanted_s:
+        picks = [snaps[int(np.nanargmin(np.abs(np.asarray(at) - w)))] for w in wanted_s[:6]]
+    else:
+        picks = [snaps[int(round(i))] for i in np.linspace(0, len(snaps) - 1, min(4, len(snaps)))]
     picks = list(dict.fromkeys(picks))
     figure, axes = figs.new((3.2 * len(picks) + 1.2, 3.4), ncols=len(picks))
     axes = np.atleast_1d(axes)
-    times = {name: t for t, _, name in vtk_writer.SnapshotWriter.read_entries(run_dir / "snapshots", 10**9)}
+    clouds = [pyvista.read(path) for path in picks]
+    x0 = np.asarray(clouds[0].point_data["reference_position_m"])
+    hit = np.concatenate([np.asarray(c.points)[np.asarray(c.point_data["damage"]) > 0.05, :2] for c in clouds])
+    lo, hi = x0[:, :2].min(axis=0), x0[:, :2].max(axis=0)
+    if len(hit):  # every panel on the crushed zone, with a margin of 10 spacings, within the body
+        pad = 10 * config.body.dx
+        lo, hi = np.maximum(hit.min(axis=0) - pad, lo), np.minimum(hit.max(axis=0) + pad, hi)
     mappable = None
-    for ax, path in zip(axes, picks):
-        cloud = pyvista.read(path)
-        x0, damage = np.asarray(cloud.point_data["reference_position_m"]), np.asarray(cloud.point_data["damage"])
+    for ax, path, cloud in zip(axes, picks, clouds):
+        damage = np.asarray(cloud.point_data["damage"])
         xy = np.asarray(cloud.points)[:, :2]
         order = np.argsort(damage)  # the most damaged of a column drawn last, on top
-        mappable = ax.scatter(xy[order, 0], xy[order, 1], c=damage[order], s=4, cmap="inferno_r", vmin=0, vmax=1,
+        mappable = ax.scatter(xy[order, 0], xy[order, 1], c=damage[order], s=6, cmap="inferno_r", vmin=0, vmax=1,
                               linewidths=0)
-        step = path.stem.rsplit("_", 1)[1]
-        t = times.get(f"step_{step}.vtm")
+        t = times.get(f"step_{path.stem.rsplit('_', 1)[1]}.vtm")
         ax.set_title(f"t = {t:.4g} s" if t is not None else path.stem, fontsize=9)
         ax.set_aspect("equal")
-        ax.set_xlim(x0[:, 0].min(), x0[:, 0].max())
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
     figure.colorbar(mappable, ax=list(axes), label="damage", shrink=0.8)
     figs.save(figure, axes, "damage_top_view", f"x [{UNITS['m']}]", f"y [{UNITS['m']}]",
               f"{config.scenario.name}: damage from above")
