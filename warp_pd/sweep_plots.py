@@ -142,12 +142,12 @@ def plot_sweep(sweep_dir: Path, fmt: str = "png", dpi: int = 150) -> list[Path]:
         xs = [r.get(key) for r in rows]
         if not all(isinstance(x, float) for x in xs) or len(set(xs)) < 2:
             continue
-        for metric, label, scale, unit in (("F_max_N", "F_max", 1e-3, "kN"), ("F_mean_N", "F_mean", 1e-3, "kN"),
-                                           ("P_fail_N", "P_fail", 1.0, "N"), ("broken_bonds", "broken bonds", 1.0, "-")):
+        for metric, what, scale, unit in (("F_max_N", "F_max", 1e-3, "kN"), ("F_mean_N", "F_mean", 1e-3, "kN"),
+                                          ("P_fail_N", "P_fail", 1.0, "N"), ("broken_bonds", "broken bonds", 1.0, "-")):
             if all(r.get(metric) is not None for r in rows):
                 order = sorted(range(len(rows)), key=lambda i: xs[i])
-                figure(f"{metric}_vs_{key.replace('.', '_')}.png", key, f"{label} [{unit}]", f"{label} against {key}",
-                       lambda ax, m=metric, sc=scale, lb=label: ax.plot([xs[i] for i in order],
+                figure(f"{metric}_vs_{key.replace('.', '_')}.png", key, f"{what} [{unit}]", f"{what} against {key}",
+                       lambda ax, m=metric, sc=scale, lb=what: ax.plot([xs[i] for i in order],
                                                                         [rows[i][m] * sc for i in order], "o-",
                                                                         label=f"warp-pd {lb}"))
     if not written:
