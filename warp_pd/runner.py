@@ -221,13 +221,11 @@ class Run:
                     bar.update(span.done)
                     if stop.raised:
                         self._stop(stop, flush, checkpoints, span, out)
-            flush.finish(span)
             if span.done % self.sched.every == 0:  # the series ends at the final state, t = n dt
                 self.solver.record_final_row(self.state, self.dt_s)
-                flush.append_row_of(span.done)
+                flush.append_row_of(span.done)  # the loop flushed every row before it at span.end
             for op in ops:
-                if op is not flush:
-                    op.finish(span)
+                op.finish(span)
             wp.synchronize_device(self.model.device)
             summary = run_summary(self.config, self.model, self.state, record, self.steps, span.done,
                                   clock.total_s(), self.timings["neighbor_build_s"], str(out))

@@ -62,6 +62,23 @@ class Solver:
 
     def step(self, state: State, dt_s: float) -> None:
         """Advance `state` from t(n) to t(n+1) = t(n) + dt_s."""
+        m = self.model
+        self._forces_and_row(state, dt_s, commit=True)
+        integrate(m, state, self.plan.lanes, dt_s)  # v(n+1/2), u(n+1)
+        relocate_into_cylinders(m, state, dt_s)  # contact at t(n+1): F(n+1)
+        if m.short_range is not None:
+            check_skin(m, state)  # flag a rebuild of the pair list for the next step
+
+    def record_final_row(self, state: State, dt_s: float) -> None:
+        """Row n of the series for the state the run ends in, t(n) = n dt, where n is a multiple
+        of the recording interval: the first half of step n+1 (forces at u(n), which breaks
+        and yields exactly the bonds step n+1 would, so a step taken after it does the same),
+        the row written, nothing advanced."""
+        self._forces_and_row(state, dt_s, commit=False)
+
+    def _forces_and_row(self, state: State, dt_s: float, commit: bool) -> None:
+        """The first half of a step: a(n) from u(n), row n, and (with `commit`) the oscillator
+        and the cylinders to t(n+1)."""
         m, plan = self.model, self.plan
         contact = m.short_range is not None
         if contact:
@@ -71,27 +88,7 @@ class Solver:
             eval_contact_forces(m, state, plan, dt_s)  # a(n) += contact between points without a bond
         for output, first in zip(self.device_columns, self._first_columns):
             output.record(m, state, plan, self.record_every, first)  # row n's extra columns, from u(n)
-        advance(m, state, dt_s, self.record_every)  # oscillator to u_s(n+1) under F(n); row n; cylinders to t(n+1)
-        integrate(m, state, plan.lanes, dt_s)  # v(n+1/2), u(n+1)
-        relocate_into_cylinders(m, state, dt_s)  # contact at t(n+1): F(n+1)
-        if contact:
-            check_skin(m, state)  # flag a rebuild of the pair list for the next step
-
-    def record_final_row(self, state: State, dt_s: float) -> None:
-        """Row n of the series for the state the run ends in, t(n) = n dt, where n is a multiple
-        of the recording interval: the first half of step n+1 (forces at u(n), which breaks
-        and yields exactly the bonds step n+1 would, so a step taken after it does the same),
-        the row written, nothing advanced."""
-        m, plan = self.model, self.plan
-        contact = m.short_range is not None
-        if contact:
-            update_pair_list(m, state)
-        eval_bond_forces(m, state, plan)
-        if contact:
-            eval_contact_forces(m, state, plan, dt_s)
-        for output, first in zip(self.device_columns, self._first_columns):
-            output.record(m, state, plan, self.record_every, first)
-        advance(m, state, dt_s, self.record_every, commit=False)
+        advance(m, state, dt_s, self.record_every, commit)  # oscillator to u_s(n+1) under F(n); row n; cylinders
 
     def close(self) -> None:
         self.plan.close()
