@@ -19,7 +19,7 @@ from .io import vtk_writer
 from .io.checkpoint import fit_checkpoint
 from .io.hdf5_writer import SeriesWriter
 from .io.summary import format_table, write_json_atomic
-from .lock import RUN_LOCK, FolderLock
+from .lock import FolderLock
 from .model import build_model
 from .outputs import (Checkpoints, EnergyCheck, EnergySeries, FailureWatch, FiniteCheck, Operation,
                       PairCapacityCheck, SeriesFlush, Snapshots, Span, WallClock)
@@ -54,16 +54,17 @@ def resolve_device(name: str) -> str:
 
 
 def _new_run_dir(config: Scenario, options: RunOptions) -> Path:
+    """--out, or runs/<scenario>-<time> (numbered where taken), checked to be a writable empty
+    directory or creatable."""
     if options.out_dir is not None:
-        out = check_output_dir(Path(options.out_dir))
-    else:
-        stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-        out = options.runs_root / f"{config.scenario.name}-{stamp}"
-        k = 1
-        while out.exists():
-            out = options.runs_root / f"{config.scenario.name}-{stamp}-{k}"
-            k += 1
-    return out
+        return check_output_dir(Path(options.out_dir))
+    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    out = options.runs_root / f"{config.scenario.name}-{stamp}"
+    k = 1
+    while out.exists():
+        out = options.runs_root / f"{config.scenario.name}-{stamp}-{k}"
+        k += 1
+    return check_output_dir(out)
 
 
 def _say(options: RunOptions, text: str) -> None:
@@ -82,7 +83,6 @@ class Run:
     def __init__(self, loaded: LoadedScenario, options: RunOptions):
         self.loaded, self.options = loaded, options
         self.started_at = _dt.datetime.now().isoformat(timespec="seconds")
-        self.lock: FolderLock | None = None
         self.config = config = loaded.config
         self.device = resolve_device(options.device)
         check_cylinder_advance(config)
@@ -153,8 +153,9 @@ class Run:
         ops += ([snapshots] if snapshots is not None else []) + [checkpoints]
         return flush, checkpoints, ops
 
-    def execute(self) -> dict | None:
-        """A fresh run into a new output directory."""
+    def execute(self, out: Path | None) -> dict | None:
+        """A fresh run into `out`, a new or empty directory whose lock the caller holds
+        (run_scenario); with dry_run only the cost report."""
         opts = self.options
         for text in self.warnings:  # on stderr, --quiet or not
             warn(text)
@@ -162,10 +163,6 @@ class Run:
                                estimate_step_time(self.stepper)))
         if opts.dry_run:
             return None
-        out = _new_run_dir(self.config, opts)
-        out.mkdir(parents=True, exist_ok=True)
-        if not (out / RUN_LOCK).exists():  # run_scenario takes it before the build for a given --out
-            self.lock = FolderLock(out).acquire()
         (out / "scenario.toml").write_text(self.loaded.text)
         writer = SeriesWriter(out / "results.h5", self.layout.units(), self._attrs())
         snaps = self._snapshot_writer(out)
@@ -257,8 +254,6 @@ class Run:
 
     def close(self) -> None:
         self.solver.close()
-        if self.lock is not None:
-            self.lock.release()
 
     def __enter__(self) -> "Run":
         return self
@@ -268,24 +263,23 @@ class Run:
 
 
 def run_scenario(loaded: LoadedScenario, options: RunOptions) -> dict | None:
-    """A fresh run of `loaded`; its output directory is checked before the model is built."""
-    if options.out_dir is None or options.dry_run:
+    """A fresh run of `loaded`: its output directory is checked, made and locked (one process
+    per folder) before the model is built, and removed again if the run is refused before it
+    writes anything."""
+    if options.dry_run:
         with Run(loaded, options) as run:
-            return run.execute()
-    out = check_output_dir(Path(options.out_dir))
+            return run.execute(None)
+    out = _new_run_dir(loaded.config, options)
     created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
-    lock = FolderLock(out).acquire()  # one process per folder, from before the build
+    lock = FolderLock(out).acquire()
     try:
         with Run(loaded, options) as run:
-            return run.execute()
-    except BaseException:
+            return run.execute(out)
+    finally:
         lock.release()
         if created and not any(out.iterdir()):  # refused before writing anything: leave nothing behind
             out.rmdir()
-        raise
-    finally:
-        lock.release()
 
 
 def with_duration(loaded: LoadedScenario, duration_s: float | None) -> LoadedScenario:
