@@ -3,7 +3,6 @@ has: a body too large is refused with both numbers instead of failing inside an 
 
 from __future__ import annotations
 
-import math
 import os
 
 import numpy as np
@@ -11,6 +10,7 @@ import warp as wp
 
 from .config import Scenario
 from .errors import WarpPdError
+from .surface import bulk_offsets
 
 # Bytes per point: x0, u, v (3 x 4 B each at fp32, 8 B at fp64), the lanes' accelerations
 # (up to 16 lanes on CUDA), counters and the host copies of x0 (float64) and masks.
@@ -19,11 +19,10 @@ SHARE_OF_FREE = 0.9  # leave the rest for Warp's own buffers and the host's othe
 
 
 def family_size(horizon_ratio: float) -> int:
-    """Bonds of an interior lattice point: integer offsets 0 < |k| <= m (m = delta / dx)."""
-    r = int(math.floor(horizon_ratio))
-    k = np.arange(-r, r + 1)
-    d2 = k[:, None, None] ** 2 + k[None, :, None] ** 2 + k[None, None, :] ** 2
-    return int(((d2 > 0) & (d2 <= horizon_ratio**2 * (1 + 1e-9))).sum())
+    """Bonds of an interior lattice point (the bulk family the neighbour search finds)."""
+    from .model import BOND_TOLERANCE  # (model imports this module)
+
+    return len(bulk_offsets(horizon_ratio, BOND_TOLERANCE))
 
 
 def estimate_bytes(config: Scenario) -> int:

@@ -17,8 +17,8 @@ from .geometry import boundary_sets, lattice_points, start_center, unit
 from .errors import WarpPdError
 from .kernels.fixed_point import MAX_POINTS, push_quantum_kg_m
 from .kernels.neighbors import build_bond_list
-from .memory import check_fits
 from .kernels.types import SCALARS, vec3_of
+from .memory import check_fits
 from .surface import bond_factors
 
 # Bonds join points with |xi| <= delta (1 + BOND_TOLERANCE): lattice distances that equal the
@@ -136,8 +136,28 @@ class Model:
         return [self.slot_stride, self.point_stride]
 
     @property
+    def bond_major(self) -> bool:
+        """Slots stored bond-major (CUDA: k * n + i) rather than point-major (CPU)."""
+        return self.slot_stride == self.n_points
+
+    def slot_grid(self, per_slot: np.ndarray) -> np.ndarray:
+        """A per-slot host array as (max_bonds, n_points) in this model's layout."""
+        return slots_as_grid(per_slot, self.max_bonds, self.n_points, self.bond_major)
+
+    @property
     def vec3(self):
         return vec3_of(self.scalar)
+
+
+def slots_as_grid(per_slot: np.ndarray, max_bonds: int, n_points: int, bond_major: bool) -> np.ndarray:
+    """Per-slot values as (max_bonds, n_points), from either layout (a view where it can be)."""
+    flat = np.asarray(per_slot)[: max_bonds * n_points]
+    return flat.reshape(max_bonds, n_points) if bond_major else flat.reshape(n_points, max_bonds).T
+
+
+def grid_as_slots(grid: np.ndarray, bond_major: bool) -> np.ndarray:
+    """The inverse of slots_as_grid: (max_bonds, n_points) back to flat slots of a layout."""
+    return np.ascontiguousarray(grid if bond_major else grid.T).ravel()
 
 
 def micromodulus_scale(config: Scenario) -> float:

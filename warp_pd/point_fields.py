@@ -7,27 +7,17 @@ import numpy as np
 import warp as wp
 
 from .kernels.energy import strain_energy_density
-from .kernels.types import BROKEN_BELOW
 from .model import Model
 from .state import State
 
 
-def slot_grid(model: Model, per_slot: np.ndarray) -> np.ndarray:
-    """A per-bond-slot host array as (max_bonds, n_points), whichever layout the device keeps."""
-    n, k = model.n_points, model.max_bonds
-    if model.slot_stride == n:  # bond-major (CUDA)
-        return per_slot[: k * n].reshape(k, n)
-    return per_slot[: k * n].reshape(n, k).T  # point-major (CPU)
-
-
 def mean_plastic_stretch(model: Model, state: State) -> np.ndarray:
     """Per point, the mean plastic stretch s_p of its intact bonds [-] (0 where none is left)."""
-    grid = slot_grid(model, state.plastic_stretch.numpy())
-    count = model.bond_count.numpy()
-    valid = np.arange(model.max_bonds)[:, None] < count[None, :]
-    intact = valid & (grid < BROKEN_BELOW)
-    if state.bond_alive is not None:
-        intact &= slot_grid(model, state.bond_alive.numpy()) != 0
+    grid = model.slot_grid(state.plastic_stretch.numpy())
+    intact = np.arange(model.max_bonds)[:, None] < model.bond_count.numpy()[None, :]  # the point's own slots
+    alive = state.intact()  # None for a material that cannot break
+    if alive is not None:
+        intact &= model.slot_grid(alive)
     total = np.where(intact, grid, 0.0).sum(axis=0, dtype=np.float64)
     return total / np.maximum(intact.sum(axis=0), 1)
 

@@ -17,9 +17,10 @@ import h5py
 import numpy as np
 
 from ..errors import WarpPdError
-from .write_errors import write_failure
 from ..kernels.fixed_point import DAMAGE_ONE
 from ..kernels.types import BROKEN_STRETCH
+from ..model import grid_as_slots, slots_as_grid
+from .write_errors import write_failure
 
 if TYPE_CHECKING:
     from ..kernels.launch import LaunchPlan
@@ -128,9 +129,8 @@ def rearrange_bond_slots(arrays: dict, saved: tuple[int, int], model: Model) -> 
     out = dict(arrays)
     for name in ("bond_alive", "plastic_stretch"):
         if name in out and out[name].size == m.max_bonds * m.n_points:
-            bond_major = saved == (m.n_points, 1)
-            grid = out[name].reshape(m.max_bonds, m.n_points) if bond_major else out[name].reshape(m.n_points, m.max_bonds).T
-            out[name] = np.ascontiguousarray(grid if m.slot_stride == m.n_points else grid.T).ravel()
+            grid = slots_as_grid(out[name], m.max_bonds, m.n_points, bond_major=saved == (m.n_points, 1))
+            out[name] = grid_as_slots(grid, bond_major=m.slot_stride == m.n_points)
     return out
 
 
