@@ -20,7 +20,7 @@ from ..errors import WarpPdError
 from ..kernels.fixed_point import DAMAGE_ONE
 from ..kernels.types import BROKEN_STRETCH
 from ..model import grid_as_slots, slots_as_grid
-from .write_errors import write_failure
+from .write_errors import reported_as
 
 if TYPE_CHECKING:
     from ..kernels.launch import LaunchPlan
@@ -37,21 +37,19 @@ def write_checkpoint(run_dir: Path, arrays: dict[str, np.ndarray], attrs: dict,
     attrs atomically as RUN_DIR/checkpoint.h5."""
     run_dir = Path(run_dir)
     tmp = run_dir / (CHECKPOINT + ".tmp")
-    try:
-        with h5py.File(tmp, "w", libver=("v110", "v110")) as f:  # HDF5 1.10 tools read it
-            for key, value in attrs.items():
-                f.attrs[key] = value
-            for group_name, content in (("state", arrays), ("series", series)):
-                group = f.create_group(group_name)
-                for name, arr in content.items():
-                    ds = group.create_dataset(name.replace("/", "|"), data=arr)
-                    ds.attrs["crc32"] = zlib.crc32(np.ascontiguousarray(arr).tobytes())
-            f.attrs["attrs_crc32"] = attrs_checksum(attrs)
-            f.attrs["complete"] = True
-    except (OSError, RuntimeError) as err:  # the last good checkpoint stays; no stray .tmp
-        tmp.unlink(missing_ok=True)
-        needed = sum(np.asarray(a).nbytes for c in (arrays, series) for a in c.values())
-        raise write_failure(run_dir / CHECKPOINT, err, needed) from None
+    needed = sum(np.asarray(a).nbytes for c in (arrays, series) for a in c.values())
+    # a failed write keeps the last good checkpoint and leaves no stray .tmp
+    with reported_as(run_dir / CHECKPOINT, needed, leftover=tmp), \
+            h5py.File(tmp, "w", libver=("v110", "v110")) as f:  # HDF5 1.10 tools read it
+        for key, value in attrs.items():
+            f.attrs[key] = value
+        for group_name, content in (("state", arrays), ("series", series)):
+            group = f.create_group(group_name)
+            for name, arr in content.items():
+                ds = group.create_dataset(name.replace("/", "|"), data=arr)
+                ds.attrs["crc32"] = zlib.crc32(np.ascontiguousarray(arr).tobytes())
+        f.attrs["attrs_crc32"] = attrs_checksum(attrs)
+        f.attrs["complete"] = True
     with open(tmp, "rb") as fh:
         os.fsync(fh.fileno())
     final = run_dir / CHECKPOINT

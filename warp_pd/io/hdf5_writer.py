@@ -21,7 +21,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from .write_errors import write_failure
+from .write_errors import reported_as
 
 
 LIBVER = ("v110", "v110")
@@ -48,11 +48,8 @@ class SeriesWriter:
         given: a resumed run rewrites results.h5 from its checkpoint this way."""
         self.path = path
         tmp = Path(str(path) + ".tmp")
-        try:
+        with reported_as(path, leftover=tmp):
             self._write_new(tmp, units, attrs, initial)
-        except (OSError, RuntimeError) as err:
-            Path(tmp).unlink(missing_ok=True)
-            raise write_failure(path, err) from None
         os.replace(tmp, path)
 
     def _write_new(self, tmp, units, attrs, initial) -> None:
@@ -83,22 +80,17 @@ class SeriesWriter:
 
     def append(self, columns: dict[str, np.ndarray]) -> None:
         """Append equal-length columns keyed like the datasets."""
-        try:
-            with h5py.File(self.path, "a", libver=LIBVER) as f:
-                f.swmr_mode = True
-                for name, values in columns.items():
-                    ds = f[name]
-                    n = ds.shape[0]
-                    ds.resize((n + len(values),))
-                    ds[n:] = self._values(name, values)
-                f.flush()
-        except (OSError, RuntimeError) as err:
-            raise write_failure(self.path, err, sum(np.asarray(v).nbytes for v in columns.values())) from None
+        with reported_as(self.path, sum(np.asarray(v).nbytes for v in columns.values())), \
+                h5py.File(self.path, "a", libver=LIBVER) as f:
+            f.swmr_mode = True
+            for name, values in columns.items():
+                ds = f[name]
+                n = ds.shape[0]
+                ds.resize((n + len(values),))
+                ds[n:] = self._values(name, values)
+            f.flush()
 
     def set_attrs(self, **attrs) -> None:
-        try:
-            with h5py.File(self.path, "a", libver=LIBVER) as f:
-                for k, v in attrs.items():
-                    f.attrs[k] = v
-        except (OSError, RuntimeError) as err:
-            raise write_failure(self.path, err) from None
+        with reported_as(self.path), h5py.File(self.path, "a", libver=LIBVER) as f:
+            for k, v in attrs.items():
+                f.attrs[k] = v

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..reference import REFERENCES
-from .write_errors import write_failure
+from .write_errors import reported_as
 
 
 def load_statistics(time_s, force_N, u_m, v_m_s, a_m_s2, speed_m_s: float) -> dict:
@@ -93,12 +93,9 @@ def write_json_atomic(path: Path, data: dict) -> None:
     """Strict JSON (no NaN or Infinity), written to a temporary file and renamed."""
     tmp = path.with_suffix(path.suffix + ".tmp")
     text = json.dumps(json_ready(data), indent=2, sort_keys=False, allow_nan=False) + "\n"
-    try:
+    with reported_as(path, len(text), leftover=tmp):
         tmp.write_text(text)
         os.replace(tmp, path)
-    except OSError as err:
-        tmp.unlink(missing_ok=True)
-        raise write_failure(path, err, len(text)) from None
 
 
 def _fmt(v) -> str:

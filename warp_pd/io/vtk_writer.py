@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .write_errors import reported_as
+
 try:  # pragma: no cover - depends on the environment
     import pyvista
 except ImportError:  # pragma: no cover
@@ -49,12 +51,8 @@ class SnapshotWriter:
     def write(self, time_s: float, x0, u, v, damage, broken, centers, fields: dict | None = None) -> None:
         """One snapshot: the points at x0 + u with u, v, damage and broken bonds (None where the
         material cannot break), and `fields` (name -> per-point array) where the scene has them."""
-        try:
+        with reported_as(self.dir / f"step_{self.index:06d}.vtm"):
             self._write(time_s, x0, u, v, damage, broken, centers, fields)
-        except OSError as err:
-            from .write_errors import write_failure
-
-            raise write_failure(self.dir / f"{self.body}_{self.index:06d}.vtp", err) from None
 
     def _write(self, time_s, x0, u, v, damage, broken, centers, fields) -> None:
         tag = f"{self.index:06d}"
