@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import WarpPdError
-from .iso19906 import DEFAULT_COEFFICIENTS_PA, global_pressure_Pa, label
+from .iso19906 import DEFAULT_COEFFICIENTS_PA, global_pressure_Pa, ice_geometry, label
 from .plots import Figures
 from .reference import JIA_JU_WANG_SWEEPS
 from .sweep import read_table
@@ -54,30 +54,22 @@ def _paper(ax, x_key, y_key, label, scale, marker) -> None:
         ax.plot(xs, np.array(ys) * scale, marker=marker, color="k", ls=":", mfc="none", label=f"paper {label}")
 
 
-def _is_paper_sweep(sweep_dir: Path) -> bool:
+def _described(sweep_dir: Path) -> tuple[object | None, list[str]]:
+    """(the swept scenario's config, or None where it cannot be read back; the grid's keys)
+    from the sweep's own sweep.json."""
     import json
 
     from .config import load_scenario
 
     try:
-        name = json.loads((sweep_dir / "sweep.json").read_text())["scenario"]
-        return load_scenario(name).config.scenario.reference == "jia_ju_wang_table2"
-    except (OSError, KeyError, ValueError, WarpPdError):
-        return False
-
-
-def _is_ice(sweep_dir: Path) -> bool:
-    """The swept scenario is level ice against a vertical structure (ISO 19906's scene)."""
-    import json
-
-    from .config import load_scenario
-    from .iso19906 import ice_geometry
-
+        desc = json.loads((sweep_dir / "sweep.json").read_text())
+    except (OSError, ValueError):
+        return None, []
+    keys = [k for k, _ in desc.get("grid", [])]
     try:
-        name = json.loads((sweep_dir / "sweep.json").read_text())["scenario"]
-        return ice_geometry(load_scenario(name).config) is not None
-    except (OSError, KeyError, ValueError, WarpPdError):
-        return False
+        return load_scenario(desc["scenario"]).config, keys
+    except (KeyError, WarpPdError):
+        return None, keys
 
 
 def plot_sweep(sweep_dir: Path, fmt: str = "png", dpi: int = 150) -> list[Path]:
@@ -87,7 +79,8 @@ def plot_sweep(sweep_dir: Path, fmt: str = "png", dpi: int = 150) -> list[Path]:
         raise WarpPdError(f"no finished cases with ice loads in {sweep_dir}/sweep.csv")
     figs = Figures(sweep_dir / "plots", fmt, dpi)
     written = figs.written
-    paper = _is_paper_sweep(sweep_dir)
+    config, swept = _described(sweep_dir)
+    paper = config is not None and config.scenario.reference == "jia_ju_wang_table2"
     has = {k: all(r.get(k) is not None for r in rows) for k in ("u_max_m", "velocity_coefficient")}
 
     def figure(name, xlabel, ylabel, title, draw):
@@ -95,7 +88,7 @@ def plot_sweep(sweep_dir: Path, fmt: str = "png", dpi: int = 150) -> list[Path]:
         draw(ax)
         figs.save(fig, ax, name.rsplit(".", 1)[0], xlabel, ylabel, title)
 
-    axes = AXES if paper or _is_ice(sweep_dir) else GENERIC_AXES
+    axes = AXES if paper or (config is not None and ice_geometry(config) is not None) else GENERIC_AXES
     load = "ice force" if axes is AXES else "load on the cylinder"
     for x_key, (xlabel, word) in axes.items():
         if not _varying(rows, x_key):
@@ -138,7 +131,7 @@ def plot_sweep(sweep_dir: Path, fmt: str = "png", dpi: int = 150) -> list[Path]:
                f"velocity coefficient against {axes['v0_m_s'][0].split(' v0')[0]}",
                lambda ax: (_lines(ax, rows, "v0_m_s", "velocity_coefficient", "velocity coefficient", 1.0, "o"),
                            paper and _paper(ax, "v0_m_s", "velocity_coefficient", "velocity coefficient", 1.0, "o")))
-    for key in _swept_keys(sweep_dir):  # every metric against every other swept field
+    for key in swept:  # every metric against every other swept field
         xs = [r.get(key) for r in rows]
         if not all(isinstance(x, float) for x in xs) or len(set(xs)) < 2:
             continue
@@ -153,13 +146,3 @@ def plot_sweep(sweep_dir: Path, fmt: str = "png", dpi: int = 150) -> list[Path]:
     if not written:
         raise WarpPdError(f"{sweep_dir}: nothing numeric was swept to plot against")
     return written
-
-
-def _swept_keys(sweep_dir: Path) -> list[str]:
-    """The grid's keys from sweep.json (the fields swept, as the table names its columns)."""
-    import json
-
-    try:
-        return [k for k, _ in json.loads((sweep_dir / "sweep.json").read_text())["grid"]]
-    except (OSError, KeyError, ValueError):
-        return []
