@@ -10,7 +10,7 @@ import numpy as np
 
 from warp_pd.config import load_scenario
 from warp_pd.model import build_model
-from warp_pd.runner import quiet_warp
+from warp_pd.warp_start import quiet_warp
 from warp_pd.solver import Solver, Stepper
 
 ap = argparse.ArgumentParser()

@@ -20,7 +20,8 @@ import tempfile
 
 from warp_pd.config import builtin_text, load_scenario_text
 from warp_pd.model import build_model
-from warp_pd.runner import RunOptions, quiet_warp, run_scenario
+from warp_pd.runner import RunOptions, run_scenario
+from warp_pd.warp_start import quiet_warp
 from warp_pd.stability import stable_steps
 
 RULES = {

@@ -5,8 +5,9 @@ surface by d = R - d0 along the radial unit normal n (Eq 12-13); its velocity is
 the corrected displacement, v_c = (u_c - u(n)) / dt = v_p + d n / dt (Eq 14); and the force it
 puts on the cylinder is F_k = -rho V (v_c - v_p) / dt = -rho V d n / dt^2 (Eq 15), summed with
 integer atomics (Eq 16): each point's -rho V d n in fixed point (kernels/fixed_point.py), so
-that the sum comes out the same whatever the order of the threads. A point of a boundary set moves only in the components its set leaves free
-(a fixed point not at all), and only that part of the shift counts towards the force.
+that the sum comes out the same whatever the order of the threads. A point of a boundary set
+moves only in the components its set leaves free (a fixed point not at all), and only that
+part of the shift counts towards the force.
 """
 
 import functools

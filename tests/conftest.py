@@ -7,7 +7,7 @@ import pytest
 import warp as wp
 
 from warp_pd.config import Scenario
-from warp_pd.runner import quiet_warp
+from warp_pd.warp_start import quiet_warp
 from warp_pd.schema import parse
 
 quiet_warp()

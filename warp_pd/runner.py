@@ -32,7 +32,7 @@ from .series import SeriesLayout
 from .signals import StopRequest
 from .solver import Solver, Stepper
 from .stability import StableSteps, check_cylinder_advance, check_time_step, stable_steps
-from .warp_start import find_device, quiet_warp  # noqa: F401 (quiet_warp: re-exported)
+from .warp_start import find_device
 
 
 @dataclass(frozen=True)

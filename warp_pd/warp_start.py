@@ -18,13 +18,13 @@ NO_GPU_NOTICES = ("Could not find or load the NVIDIA CUDA driver", "Warp CUDA er
 @contextlib.contextmanager
 def native_stderr(drop: tuple[str, ...]):
     """Capture what native code writes to file descriptor 2 and pass it on afterwards, less the
-    lines containing any of `drop` (a list the caller may extend inside the block)."""
+    lines containing any of `drop`."""
     sys.stderr.flush()
     saved = os.dup(2)
     with tempfile.TemporaryFile() as tmp:
         os.dup2(tmp.fileno(), 2)
         try:
-            yield drop
+            yield
         finally:
             sys.stderr.flush()
             os.dup2(saved, 2)
