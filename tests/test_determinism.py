@@ -45,20 +45,42 @@ def test_deterministic_mode_makes_the_energy_series_repeat(device, tmp_path):
         assert np.array_equal(a[k], b[k]), k
 
 
-def test_fixed_point_bounds():
-    """The contact quantum q = n m R / 2^62 keeps the largest possible sum (every point of the
-    body shifted by the radius) at 2^62 quanta, below int64's 2^63; a bond of a point with
-    `count` bonds is round(2^32 / count) damage quanta, so a point with all bonds broken is
-    within count / 2 quanta of 2^32."""
-    from warp_pd.kernels.fixed_point import DAMAGE_ONE, MAX_POINTS, push_quantum_kg_m
+def test_the_contact_sum_at_its_bound(device):
+    """Every point of a block shifted out by almost the whole radius, all along +x: the largest
+    sum a body can put on a cylinder, n m R, which the quantum q = n m R_max / 2^62 maps to
+    just under 2^62 quanta (int64 holds 2^63). The decoded force must be the float64 sum
+    F = -sum_k m d_k / dt^2 to within the rounding, n q / (2 dt^2), with no overflow."""
+    from warp_pd.kernels.contact import relocate_into_cylinders
 
-    n, m, r = 24_300, 0.6, 1.0
-    q = push_quantum_kg_m(n, m, r)
-    assert n * m * r / q == pytest.approx(2.0**62, rel=1e-12) and 2.0**62 < 2.0**63 - 1
+    from .conftest import Sim, make_scenario
+
+    cfg = make_scenario(numerics={"precision": "float64"},
+                        cylinders={"pin": {"diameter_m": 2.0, "axis": [0.0, 0.0, 1.0], "center_m": [3.0, 0.25, 0.0]}})
+    sim = Sim(cfg, device)
+    model, state, dt = sim.model, sim.state, sim.dt_s
+    center, radius = state.cylinder_center.numpy()[0], 1.0
+    x0 = model.x0_host
+    offset = 1e-6 * (1.0 + np.arange(model.n_points) / model.n_points)  # each just +x of the axis
+    target = np.column_stack([np.full(model.n_points, center[0]) + offset, np.full(model.n_points, center[1]),
+                              x0[:, 2]])
+    state.u.assign(target - x0)
+    relocate_into_cylinders(model, state, dt)
+    shift_x = radius - offset  # each point moved out along +x by R - d0
+    expected = -model.point_mass_kg * shift_x.sum() / dt**2
+    force = state.cylinder_forces_N(model, dt)[0]
+    q = model.push_quantum_kg_m
+    assert abs(state.cylinder_push.numpy()[0]) > 0.99 * 2**62  # at the bound, and it held
+    assert force[0] == pytest.approx(expected, rel=1e-12, abs=model.n_points * q / (2 * dt**2))
+    assert force[1] == pytest.approx(0.0, abs=model.n_points * q / (2 * dt**2))
+
+
+def test_damage_quanta_stay_in_range():
+    """A bond of a point with `count` bonds is round(2^32 / count) damage quanta, so a fully
+    damaged point is within count / 2 quanta of 2^32, and MAX_POINTS of them fit int64."""
+    from warp_pd.kernels.fixed_point import DAMAGE_ONE, MAX_POINTS
+
     for count in (1, 7, 118, 122, 980):
-        whole = count * round(DAMAGE_ONE / count)
-        assert abs(whole - DAMAGE_ONE) <= count / 2
-    # n points fully damaged, each at most count/2 quanta over 2^32: below int64's range
+        assert abs(count * round(DAMAGE_ONE / count) - DAMAGE_ONE) <= count / 2
     assert MAX_POINTS * (DAMAGE_ONE + 1000) < 2**63
 
 

@@ -5,6 +5,7 @@ that keeps its comments and parses back to the same scenario; sweep.h5 with numb
 import json
 import shutil
 import subprocess
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -58,9 +59,24 @@ def test_results_h5_units_counts_and_time_scale(ice_run):
             assert str(f.attrs[key]), key
 
 
-def test_results_h5_keeps_to_the_hdf5_1_10_format(ice_run):
-    # libver bounds (v110, v110): the superblock of a SWMR-capable 1.10 file is version 3
-    assert (ice_run / "results.h5").read_bytes()[8] == 3
+def test_every_hdf5_write_keeps_to_the_1_10_format(monkeypatch, tmp_path):
+    """Every HDF5 file a run (with a checkpoint) writes or appends to is opened with libver
+    bounds (v110, v110): the objects are then encoded as HDF5 1.10 reads them, where the
+    default upper bound lets a newer library (this h5py links HDF5 2.x) use its own formats."""
+    opened = []
+    real_file = h5py.File
+
+    def recording_file(name, mode="r", *args, **kwargs):
+        if mode != "r":
+            opened.append((Path(name).name, kwargs.get("libver")))
+        return real_file(name, mode, *args, **kwargs)
+
+    monkeypatch.setattr(h5py, "File", recording_file)
+    loaded = with_duration(load_scenario("bar", ["output.snapshot_interval_s=0.0"]), 0.001)
+    run_scenario(loaded, RunOptions(device="cpu", out_dir=tmp_path / "run", quiet=True, checkpoint_every_s=1e-9))
+    names = {name for name, _ in opened}
+    assert {"results.h5.tmp", "results.h5", "checkpoint.h5.tmp"} <= names
+    assert all(libver == ("v110", "v110") for _, libver in opened), opened
 
 
 @pytest.mark.skipif(shutil.which("h5dump") is None, reason="h5dump is not installed")
