@@ -90,19 +90,21 @@ def test_beam_theory_uses_the_contact_lines():
     assert contact_line_span_m(off) == pytest.approx(42.5 * dx)
 
 
+@pytest.mark.parametrize("period_s", [0.6e-3, 1.1e-3, 2.0e-3])
 @pytest.mark.parametrize("phase", [0.0, 1.0, 2.0, 3.0, 4.0, 5.0])
-def test_failure_load_is_read_off_the_trend_not_the_ringing(phase):
+def test_failure_load_is_read_off_the_trend_not_the_ringing(phase, period_s):
     """A load rising as P(t) = a t - b t^2 (bending over, as yield makes it) with ringing of
-    amplitude A = 60 N and period 1.1 ms: the quadratic fit over [t_fail/4, t_fail] leaves at
-    most 0.41 A of the ringing at its end (the residue of a least-squares quadratic against a
-    sinusoid over 6.8 periods, worst phase), where the largest value rides a peak."""
+    amplitude A = 60 N and a period of 0.6-2 ms (3.7-12.5 periods in the fit's window): the
+    quadratic fit over [t_fail/4, t_fail] leaves under 0.42 A of the ringing at its end (the
+    residue of a least-squares quadratic against a sinusoid, worst case), where the largest
+    value rides a peak."""
     from warp_pd.config import Failure
     from warp_pd.failure import failure_summary
 
     t = np.arange(0, 0.01, 1e-6)
     trend = 1e5 * t - 2e6 * t**2  # 800 N at t = 10 ms
     amplitude = 60.0
-    force = trend + amplitude * np.sin(2 * np.pi * t / 1.1e-3 + phase)
+    force = trend + amplitude * np.sin(2 * np.pi * t / period_s + phase)
     broken = np.where(t >= t[-200], 5, 0)
     force[-200:] *= 0.2  # the crack: the load drops
     cfg = Failure(cylinder="pin", load_drop_fraction=0.5, smoothing_s=1e-4)

@@ -41,8 +41,8 @@ def value_at_break(t: np.ndarray, values, end: int) -> float:
     """The least-squares quadratic in time of `values` over [t_fail / 4, t_fail], evaluated at
     the break: the load the beam carried as it cracked. A smooth trend (elastic rise bending
     over at yield) is followed to its curvature; ringing of contact and beam of amplitude A with
-    at least ~1.5 periods in the window leaves at most 0.41 A at the window's end (0.2 A rms
-    over phases), where a maximum picks up its peaks, +A."""
+    3.7 or more periods in the window leaves under 0.42 A at the window's end (the test's
+    worst case), where a maximum picks up its peaks, +A."""
     window = slice(end // 4, end + 1)
     if window.stop - window.start < 4:
         return float(np.asarray(values)[end])
