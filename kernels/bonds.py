@@ -25,6 +25,7 @@ import warp as wp
 from .launch import LaunchPlan, launch_together
 from .pairs import pair_force_kernel
 from .fixed_point import damage_quanta
+from .stencil import cell_class, cell_shift, lattice_cell, position_func
 from .types import BROKEN_BELOW, BROKEN_STRETCH, ModelArrays, StateArrays, vec3_of
 
 
@@ -36,8 +37,9 @@ UNROLL = 2
 @functools.cache
 def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, breaks_in_compression: bool,
                       protected_points: bool, unroll: int = UNROLL,
-                      capped: bool = False, corrected: bool = False):
+                      capped: bool = False, corrected: bool = False, stencil: bool = False):
     vec3 = vec3_of(scalar)
+    cell_position = position_func(vec3)
     in_stretch = plastic and damage  # broken bonds marked in the plastic stretch, no flag array
     capped = capped and damage  # broken bonds still push in compression (material.broken_bond_compression)
     ints = wp.types.vector(unroll, wp.int32)
@@ -52,6 +54,15 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         slot_stride: wp.int32,
         point_stride: wp.int32,
         bond_count: wp.array(dtype=wp.int32),
+        dims: wp.vec3i,
+        stencil_size: wp.int32,
+        offsets: wp.array(dtype=wp.vec4i),
+        class_rows: wp.array(dtype=wp.int16),
+        class_step: wp.array(dtype=wp.int32),
+        coords: wp.array(dtype=vec3),
+        class_first_upper: wp.array(dtype=wp.int32),  # the stencil's pair tables, unread here
+        slot_of: wp.array(dtype=wp.int16),
+        opposite: wp.array(dtype=wp.int32),
         alive: wp.array(dtype=wp.uint8),
         plastic_stretch: wp.array(dtype=scalar),
         unbreakable: wp.array(dtype=wp.uint8),
@@ -80,6 +91,11 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         xi_i = x0[i]
         u_i = u[i]
         count = bond_count[i]
+        cell = wp.vec3i()
+        row = int(0)
+        if wp.static(stencil):
+            cell = lattice_cell(i, dims)
+            row = cell_class(cell, dims, class_step) * stencil_size
         f = vec3()
         newly = int(0)
         k = lane
@@ -90,11 +106,17 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
             live = ints()
             pushes_only = ints()  # a broken bond that still resists compression (capped)
             sp_old = scalars()
+            x_j = vectors()
             for q in range(unroll):
                 kq = k + q * lanes
                 b = base + wp.min(kq, count - 1) * slot_stride  # past the end: a valid slot, ignored
                 slots[q] = b
-                partners[q] = partner[b]
+                if wp.static(stencil):
+                    offset = offsets[wp.int32(class_rows[row + wp.min(kq, count - 1)])]
+                    partners[q] = i + offset[3]
+                    x_j[q] = cell_position(cell_shift(cell, offset), dims, coords)
+                else:
+                    partners[q] = partner[b]
                 if kq < count:
                     live[q] = 1
                 if wp.static(plastic):
@@ -109,10 +131,10 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                         pushes_only[q] = 1
                     else:
                         live[q] = 0
-            x_j = vectors()
             u_j = vectors()
             for q in range(unroll):
-                x_j[q] = x0[partners[q]]
+                if wp.static(not stencil):
+                    x_j[q] = x0[partners[q]]
                 u_j[q] = u[partners[q]]
             for q in range(unroll):
                 if live[q] != 0:
@@ -185,8 +207,9 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -
         return
     kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
                                m.unbreakable is not None, capped=m.broken_bonds_push,
-                               corrected=m.bond_factor is not None)
-    inputs = [m.x0, state.u, m.bond_partner, *m.strides, m.bond_count, state.bond_alive, state.plastic_stretch,
+                               corrected=m.bond_factor is not None, stencil=m.stencil is not None)
+    partner = m.explicit_partner if m.stencil is None else m.bond_count  # unread with the stencil
+    inputs = [m.x0, state.u, partner, *m.strides, m.bond_count, *m.layout_inputs, state.bond_alive, state.plastic_stretch,
               m.unbreakable, m.bond_factor, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield,
               m.s_cap]
     outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]
@@ -205,11 +228,13 @@ def eval_pair_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -
     of each phase run on the CPU threads at once, the phases one after the other."""
     m, pairs = model, plan.pair_plan
     kernel = pair_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
-                               m.unbreakable is not None, m.broken_bonds_push, m.bond_factor is not None)
+                               m.unbreakable is not None, m.broken_bonds_push, m.bond_factor is not None,
+                               stencil=m.stencil is not None)
     state.acc.zero_()  # both ends of a bond add into it
-    inputs = [m.x0, state.u, m.bond_partner, m.strides[1], m.bond_count, pairs.reverse, pairs.first_upper,
-              state.bond_alive, state.plastic_stretch, m.unbreakable, m.bond_factor, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3,
-              m.s0, m.sc, m.s_yield, m.s_cap]
+    partner = m.explicit_partner if m.stencil is None else m.bond_count  # unread with the stencil
+    inputs = [m.x0, state.u, partner, m.strides[1], m.bond_count, pairs.reverse, pairs.first_upper,
+              *m.layout_inputs, state.bond_alive, state.plastic_stretch, m.unbreakable, m.bond_factor, m.c0,
+              m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield, m.s_cap]
     outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]
 
     def launch(order):

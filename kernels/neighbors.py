@@ -67,6 +67,16 @@ def slot_strides(n_points: int, max_bonds: int, device) -> tuple[int, int]:
     return (n_points, 1) if wp.get_device(device).is_cuda else (1, max_bonds)
 
 
+def check_slot_count(n_points: int, max_bonds: int) -> int:
+    """The bond slots of a model, or OverflowError where 32-bit indexing cannot address them."""
+    slots = max_bonds * n_points
+    if slots > MAX_BOND_SLOTS:
+        raise OverflowError(
+            f"the model needs {slots:,} bond slots ({n_points:,} points x {max_bonds} bonds), above the "
+            "2^31-1 that 32-bit bond indexing addresses; coarsen the lattice or reduce the horizon")
+    return slots
+
+
 def build_bond_list(points64, delta, device):
     """(partner, count, max_bonds, (slot_stride, point_stride)) for points given as an (N, 3)
     float64 numpy array [m]."""
@@ -82,11 +92,7 @@ def build_bond_list(points64, delta, device):
     wp.launch(count_neighbors, dim=n, inputs=[grid.id, points, exact, query_radius, float(delta)],
               outputs=[counts], device=device)
     max_bonds = int(counts.numpy().max()) if n else 0
-    slots = max_bonds * n
-    if slots > MAX_BOND_SLOTS:
-        raise OverflowError(
-            f"the model needs {slots:,} bond slots ({n:,} points x {max_bonds} bonds), above the "
-            "2^31-1 that 32-bit bond indexing addresses; coarsen the lattice or reduce the horizon")
+    slots = check_slot_count(n, max_bonds)
     strides = slot_strides(n, max_bonds, device)
     partner = wp.full(max(slots, 1), -1, dtype=wp.int32, device=device)
     wp.launch(fill_neighbors, dim=n, inputs=[grid.id, points, exact, query_radius, float(delta), *strides],

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import warp as wp
 
 from .fixed_point import damage_quanta
+from .stencil import cell_class, cell_shift, explicit_reverse, lattice_cell, position_func, stencil_reverse
 from .types import BROKEN_BELOW, BROKEN_STRETCH, vec3_of
 
 
@@ -35,8 +36,8 @@ class PairPlan:
     """Bands of points and, per phase (band b in phase b mod (q + 1)), the point order of each
     launch."""
 
-    reverse: wp.array  # int32 per slot: the slot of the same bond seen from its other end
-    first_upper: wp.array  # int32 per point: its first slot whose partner has a higher index
+    reverse: wp.array  # int32 per slot: the slot of the same bond seen from its other end (explicit layout)
+    first_upper: wp.array  # int32 per point: its first slot whose partner has a higher index (explicit layout)
     band_size: int  # points per band (the last may be shorter)
     n_bands: int
     phases: list[list[wp.array]]  # [phase][launch] int32 point indices, in processing order
@@ -44,8 +45,11 @@ class PairPlan:
 
 @functools.cache
 def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, breaks_in_compression: bool,
-                      protected_points: bool, capped: bool = False, corrected: bool = False):
+                      protected_points: bool, capped: bool = False, corrected: bool = False,
+                      stencil: bool = False):
     vec3 = vec3_of(scalar)
+    cell_position = position_func(vec3)
+    reverse_of = stencil_reverse if stencil else explicit_reverse
     in_stretch = plastic and damage
     capped = capped and damage
 
@@ -58,6 +62,15 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         bond_count: wp.array(dtype=wp.int32),
         reverse: wp.array(dtype=wp.int32),
         first_upper: wp.array(dtype=wp.int32),
+        dims: wp.vec3i,
+        stencil_size: wp.int32,
+        offsets: wp.array(dtype=wp.vec4i),
+        class_rows: wp.array(dtype=wp.int16),
+        class_step: wp.array(dtype=wp.int32),
+        coords: wp.array(dtype=vec3),
+        class_first_upper: wp.array(dtype=wp.int32),
+        slot_of: wp.array(dtype=wp.int16),
+        opposite: wp.array(dtype=wp.int32),
         alive: wp.array(dtype=wp.uint8),
         plastic_stretch: wp.array(dtype=scalar),
         unbreakable: wp.array(dtype=wp.uint8),
@@ -85,9 +98,31 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         f = vec3()
         newly = int(0)
         damage_j = wp.int64(0)
-        for k in range(first_upper[i], count):  # the bonds to lower indices are evaluated there
+        cell = wp.vec3i()
+        row = int(0)
+        first = int(0)
+        if wp.static(stencil):
+            cell = lattice_cell(i, dims)
+            cls = cell_class(cell, dims, class_step)
+            row = cls * stencil_size
+            first = class_first_upper[cls]
+        else:
+            first = first_upper[i]
+        for k in range(first, count):  # the bonds to lower indices are evaluated there
             b = base + k
-            j = partner[b]
+            j = int(0)
+            x_j = vec3()
+            cell_j = wp.vec3i()
+            number = int(0)  # the slot's offset in the stencil
+            if wp.static(stencil):
+                number = wp.int32(class_rows[row + k])
+                offset = offsets[number]
+                j = i + offset[3]
+                cell_j = cell_shift(cell, offset)
+                x_j = cell_position(cell_j, dims, coords)
+            else:
+                j = partner[b]
+                x_j = x0[j]
             sp = scalar(0.0)
             if wp.static(plastic):
                 sp = plastic_stretch[b]
@@ -99,7 +134,7 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
             if wp.static(not capped):
                 if dead:
                     continue
-            xi = x0[j] - xi_i
+            xi = x_j - xi_i
             y = xi + (u[j] - u_i)
             r0 = wp.length(xi)
             r = wp.length(y)
@@ -126,12 +161,14 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                     if unbreakable[i] != wp.uint8(0) or unbreakable[j] != wp.uint8(0):
                         broke = False
                 if broke:
+                    rb = wp.static(reverse_of)(b, j, cell_j, number, reverse, width, dims, class_step,
+                                               stencil_size, slot_of, opposite)
                     if wp.static(in_stretch):
                         plastic_stretch[b] = scalar(BROKEN_STRETCH)
-                        plastic_stretch[reverse[b]] = scalar(BROKEN_STRETCH)
+                        plastic_stretch[rb] = scalar(BROKEN_STRETCH)
                     else:
                         alive[b] = wp.uint8(0)
-                        alive[reverse[b]] = wp.uint8(0)
+                        alive[rb] = wp.uint8(0)
                     newly += 1
                     broken[j] = broken[j] + 1
                     damage_j += damage_quanta(1, bond_count[j])
@@ -142,7 +179,9 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                 if s - sp < -s_yield:
                     sp = s + s_yield
                     plastic_stretch[b] = sp
-                    plastic_stretch[reverse[b]] = sp
+                    rb = wp.static(reverse_of)(b, j, cell_j, number, reverse, width, dims, class_step,
+                                               stencil_size, slot_of, opposite)
+                    plastic_stretch[rb] = sp
                 elastic = s - sp
             c = c0
             if wp.static(parabolic):

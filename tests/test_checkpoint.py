@@ -136,6 +136,23 @@ def test_resume_refuses_a_changed_scenario(reference):
     assert json.loads((out / "summary.json").read_text())["steps"] == 3000
 
 
+@pytest.mark.skipif(DEVICES[0] != "cpu", reason="bit-identical resume is checked on the CPU")
+def test_a_checkpoint_resumes_in_the_other_bond_layout_bit_for_bit(reference):
+    """Both layouts keep a bond's state in the same slot and evaluate it with the same
+    arithmetic, so a run checkpointed with stored partners and resumed with the stencil is the
+    uninterrupted run to the last bit."""
+    root = reference[0]
+    out, proc = start_and_stop(root, "relaid", signal.SIGTERM)
+    assert proc.returncode == 3
+    with h5py.File(out / "checkpoint.h5") as f:
+        assert f.attrs["bond_layout"] == "explicit"  # 'auto' where the model fits
+    scenario = out / "scenario.toml"
+    scenario.write_text(scenario.read_text() + '\n[numerics]\nbond_layout = "stencil"\n')
+    resumed = cli("resume", str(out), "--force")
+    assert resumed.wait(timeout=600) == 0, resumed.stderr.read()
+    assert_same_run(out, reference)
+
+
 @pytest.mark.skipif(DEVICES != ["cpu", "cuda:0"], reason="needs both devices")
 def test_a_cpu_checkpoint_resumes_on_cuda(reference):
     """The CPU stores bond slots point-major, CUDA bond-major: resume rearranges them. The

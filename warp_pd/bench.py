@@ -31,50 +31,57 @@ ICE_MATERIAL = {"density_kg_m3": 920.0, "youngs_modulus_Pa": 0.89e9, "yield_stre
 DX_M = 0.0867
 
 
-def block_scenario(points: int, precision: str, lanes: int = 0) -> Scenario:
+def block_scenario(points: int, precision: str, lanes: int = 0, layout: str = "auto") -> Scenario:
     """A free cube of about `points` points of the paper's ice with the full MP + damage law."""
     n = max(3, round(points ** (1.0 / 3.0)))
     return parse(Scenario, {
         "scenario": {"name": f"block-{n}^3"}, "material": ICE_MATERIAL,
         "body": {"points": [n, n, n], "spacing_m": DX_M, "horizon_ratio": 3.0},
         "time": {"dt_s": 5e-5, "duration_s": 1.0},
-        "numerics": {"precision": precision, "bond_lanes": lanes}, "output": {"snapshot_interval_s": 0.0}})
+        "numerics": {"precision": precision, "bond_lanes": lanes, "bond_layout": layout},
+        "output": {"snapshot_interval_s": 0.0}})
 
 
-def ice_scenario(precision: str, lanes: int = 0) -> Scenario:
-    return load_scenario("ice_column", [f"numerics.precision=\"{precision}\"", f"numerics.bond_lanes={lanes}"]).config
+def ice_scenario(precision: str, lanes: int = 0, layout: str = "auto") -> Scenario:
+    return load_scenario("ice_column", [f"numerics.precision=\"{precision}\"", f"numerics.bond_lanes={lanes}",
+                                        f"numerics.bond_layout=\"{layout}\""]).config
 
 
 def bytes_per_step(model: Model, lanes: int) -> float:
     """DRAM traffic of one step from the layout, assuming neighbour gathers hit the caches.
 
-    Bond force kernel: per directed bond slot the partner index (4 B), the plastic stretch (read,
-    sizeof scalar; it also marks broken bonds) or, without plasticity, a 1 B broken flag, and the
-    surface correction's factor (sizeof scalar) where it is on; per
-    point x0 and u read, acc written (one partial sum per lane), the count. Integration: u, v and
+    Bond force kernel: per directed bond slot the partner index (4 B, explicit layout only: the
+    stencil's come from tables that stay in cache), the plastic stretch (read, sizeof scalar; it
+    also marks broken bonds) or, without plasticity, a 1 B broken flag, and the surface
+    correction's factor (sizeof scalar) where it is on; per point x0 and u read, acc written
+    (one partial sum per lane), the count. Integration: u, v and
     the partial sums read, u, v written. Contact and the oscillator touch the points once
     more (u read, written where relocated: counted as one read of u).
     """
     s = np.dtype(np.float32 if model.scalar is wp.float32 else np.float64).itemsize
     flag = 1 if model.damage and not model.broken_in_stretch else 0
     factor = s if model.bond_factor is not None else 0  # the surface correction's factor, streamed per bond
-    bonds = model.n_bonds * (4 + flag + factor + (s if model.plastic else 0))
+    partner = 4 if model.stencil is None else 0
+    bonds = model.n_bonds * (partner + flag + factor + (s if model.plastic else 0))
     lanes_acc = 3 * s * lanes  # one partial acceleration per lane, written then read
     points = model.n_points * (6 * s + lanes_acc + 4 + 12 * s + lanes_acc + (3 * s if model.cylinders.count else 0))
     return float(bonds + points)
 
 
 def stored_bytes(model: Model, state: State) -> tuple[float, float]:
-    """(bytes of bond arrays per directed bond, bytes of every array per directed bond)."""
-    bond = model.bond_partner.capacity
+    """(bytes of bond arrays per directed bond, bytes of every array per directed bond); the
+    stencil's tables count with all arrays."""
+    bond = model.explicit_partner.capacity if model.explicit_partner is not None else 0
     for arr in (state.bond_alive, state.plastic_stretch):
         if arr is not None:
             bond += arr.capacity
     total = sum(a.capacity for a in state.arrays().values())
-    for name in ("x0", "bond_partner", "bond_count", "bc_index", "bc_velocity", "bc_mask", "unbreakable"):
+    for name in ("x0", "explicit_partner", "bond_count", "bc_index", "bc_velocity", "bc_mask", "unbreakable"):
         a = getattr(model, name)
         if a is not None:
             total += a.capacity
+    if model.stencil is not None:
+        total += sum(a.capacity for a in model.stencil.inputs if isinstance(a, wp.array))
     return bond / max(model.n_bonds, 1), total / max(model.n_bonds, 1)
 
 
@@ -127,7 +134,7 @@ def _bench_model(case: str, config: Scenario, device: str, model: Model, solver:
         "bytes_per_bond_bond_arrays": bond_b, "bytes_per_bond_all_arrays": all_b,
         "cpu_threads": solver.plan.cpu_threads,
         "bond_evaluation": "pairs" if solver.plan.pair_plan is not None else "directed",
-        "bond_lanes": solver.plan.lanes,
+        "bond_lanes": solver.plan.lanes, "bond_layout": model.bond_layout,
         "peak_memory_bytes": (wp.get_mempool_used_mem_high(dev) if is_cuda
                               else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024),
         "broken_fraction": (float(state.broken_total.numpy().sum()) / model.n_bonds if model.damage else 0.0),
@@ -151,15 +158,15 @@ def default_sizes(device: str) -> list[int]:
 
 def run_bench(device: str, sizes: list[int], precisions: list[str], ice: bool = True, numpy_max: int = 100_000,
               lammps_max: int = 0, min_time_s: float = 1.0, bandwidth: float | None = None, say=print,
-              lanes: tuple[int, ...] = (0,)) -> list[dict]:
-    """Every case at each precision and bond-lane count (0: the automatic choice); the
-    baselines once per case, beside its first timing."""
+              lanes: tuple[int, ...] = (0,), layouts: tuple[str, ...] = ("auto",)) -> list[dict]:
+    """Every case at each precision, bond-lane count (0: the automatic choice) and bond layout;
+    the baselines once per case, beside its first timing."""
     records = []
-    for precision, lane in ((p, n) for p in precisions for n in lanes):
-        cases = [(f"block-{n:.0e}", block_scenario(n, precision, lane)) for n in sizes]
+    for precision, lane, layout in ((p, n, y) for p in precisions for n in lanes for y in layouts):
+        cases = [(f"block-{n:.0e}", block_scenario(n, precision, lane, layout)) for n in sizes]
         if ice:
-            cases.append(("ice_column", ice_scenario(precision, lane)))
-        baselines = lane == lanes[0]
+            cases.append(("ice_column", ice_scenario(precision, lane, layout)))
+        baselines = lane == lanes[0] and layout == layouts[0]
         for case, config in cases:
             rec = bench_case(case, config, device, min_time_s, bandwidth)
             records.append(rec)
@@ -181,21 +188,22 @@ def run_bench(device: str, sizes: list[int], precisions: list[str], ice: bool = 
 
 def _precision_ratios(records: list[dict]) -> None:
     """fp64 step time over fp32 step time, per case, on each fp64 record."""
-    fp32 = {(r["case"], r["device"], r["bond_lanes"]): r for r in records
+    fp32 = {(r["case"], r["device"], r["bond_lanes"], r["bond_layout"]): r for r in records
             if r["precision"] == "float32" and "baseline" not in r}
     for r in records:
-        base = fp32.get((r["case"], r["device"], r.get("bond_lanes")))
+        base = fp32.get((r["case"], r["device"], r.get("bond_lanes"), r.get("bond_layout")))
         if r["precision"] == "float64" and base is not None and "baseline" not in r:
             r["fp64_over_fp32_step_time"] = r["step_s"] / base["step_s"]
 
 
-HEADER = (f"{'engine':<10}{'case':<12}{'prec':<8}{'lanes':>5}{'points':>11}{'bonds':>14}{'b/pt':>6}{'nbr s':>8}"
+HEADER = (f"{'engine':<10}{'case':<12}{'prec':<8}{'layout':<9}{'lanes':>5}{'points':>11}{'bonds':>14}{'b/pt':>6}{'nbr s':>8}"
           f"{'warm s':>8}{'ms/step':>10}{'G bond/s':>10}{'sim s/s':>9}{'B/bond':>8}{'peak MB':>9}{'BW frac':>8}")
 
 
 def format_record(r: dict) -> str:
     bw = r.get("bandwidth_fraction")
-    return (f"{r.get('baseline', 'warp-pd'):<10}{r['case']:<12}{r['precision'][:7]:<8}{r.get('bond_lanes', '-'):>5}"
+    return (f"{r.get('baseline', 'warp-pd'):<10}{r['case']:<12}{r['precision'][:7]:<8}{r.get('bond_layout', '-'):<9}"
+            f"{r.get('bond_lanes', '-'):>5}"
             f"{r['particles']:>11,}{r['bonds']:>14,}{r['bonds_per_point']:>6.0f}"
             f"{r.get('neighbor_build_s', math.nan):>8.3f}"
             f"{r.get('warmup_s', math.nan):>8.2f}{r['step_s'] * 1e3:>10.4g}{r['bond_updates_per_s'] / 1e9:>10.3f}"

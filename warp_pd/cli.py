@@ -275,6 +275,8 @@ def bench(
     peak_bandwidth: Optional[float] = typer.Option(None, help="the card's DRAM bandwidth [GB/s], if not known"),
     lanes: List[int] = typer.Option([0], help="threads per point for the bond forces (numerics.bond_lanes); "
                                               "0 for the automatic choice; several to compare"),
+    layout: List[str] = typer.Option(["auto"], help="bond layout (numerics.bond_layout): auto, stencil or "
+                                                    "explicit; several to compare"),
 ):
     """Time the step: bond updates per second, memory, bandwidth, against numpy and LAMMPS."""
     import json as _json
@@ -293,10 +295,13 @@ def bench(
         for p in precision:
             if p not in ("float32", "float64"):
                 raise WarpPdError(f"--precision must be float32 or float64, got {p!r}")
+        for y in layout:
+            if y not in ("auto", "stencil", "explicit"):
+                raise WarpPdError(f"--layout must be auto, stencil or explicit, got {y!r}")
         typer.echo(HEADER)
         records = run_bench(dev, list(sizes) or default_sizes(dev), list(precision), ice, numpy_max, lammps_max,
                             min_time, peak_bandwidth * 1e9 if peak_bandwidth else None, say=typer.echo,
-                            lanes=tuple(lanes))
+                            lanes=tuple(lanes), layouts=tuple(layout))
     except WarpPdError as err:
         _fail(err)
     if json_ is not None:

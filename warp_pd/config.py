@@ -298,6 +298,11 @@ class Numerics:
         "'pairs': each bond evaluated once for both ends (CPU only, half the arithmetic); 'directed': "
         "once from each end (any device); 'auto': pairs on the CPU, directed on CUDA", "auto",
         choices=("auto", "pairs", "directed"))
+    bond_layout: str = spec(
+        "'stencil': a point's partners and their reference positions from the lattice index (no stored "
+        "partner: 4 B less per bond, 8 B less at build); 'explicit': stored per bond; 'auto': explicit where "
+        "it fits the device, else stencil", "auto",
+        choices=("auto", "stencil", "explicit"))
     bond_lanes: int = spec(
         "threads sharing each point's bonds (1, 2, 4, ... 32); 0 picks: one on the CPU, on CUDA enough "
         "that small bodies still fill the card", 0, choices=(0, 1, 2, 4, 8, 16, 32))

@@ -54,11 +54,15 @@ def reverse_slots(partner: np.ndarray, counts: np.ndarray) -> np.ndarray:
     return out
 
 
-def plan_pairs(partner: np.ndarray, counts: np.ndarray, threads: int, device) -> PairPlan:
+def plan_pairs(partner: np.ndarray | None, counts: np.ndarray, threads: int, device, reach: int = 0) -> PairPlan:
+    """Bands and phases for evaluating each bond once. With a partner grid (explicit layout) also
+    the reverse slots and first upper slots; without one (stencil layout, whose tables give them)
+    `reach` = max(j - i) and placeholders."""
     n = len(counts)
-    valid = np.arange(partner.shape[1])[None, :] < counts[:, None]
-    rows = np.repeat(np.arange(n), counts)
-    reach = int((partner[valid] - rows).max()) if rows.size else 0
+    if partner is not None:
+        valid = np.arange(partner.shape[1])[None, :] < counts[:, None]
+        rows = np.repeat(np.arange(n), counts)
+        reach = int((partner[valid] - rows).max()) if rows.size else 0
     q, per_phase = choose_bands(n, reach)
     band_size = max(-(-n // (per_phase * (q + 1))), 1)
     n_bands = -(-n // band_size)
@@ -73,8 +77,12 @@ def plan_pairs(partner: np.ndarray, counts: np.ndarray, threads: int, device) ->
             if order.size:
                 launches.append(wp.array(order.astype(np.int32), dtype=wp.int32, device=device))
         phases.append(launches)
-    rev = wp.array(reverse_slots(partner, counts), dtype=wp.int32, device=device)
-    lower = ((partner < np.arange(n)[:, None]) & valid).sum(axis=1).astype(np.int32)  # rows are sorted
+    if partner is None:
+        rev = lower = np.zeros(1, dtype=np.int32)
+    else:
+        rev = reverse_slots(partner, counts)
+        lower = ((partner < np.arange(n)[:, None]) & valid).sum(axis=1).astype(np.int32)  # rows are sorted
+    rev = wp.array(rev, dtype=wp.int32, device=device)
     return PairPlan(reverse=rev, first_upper=wp.array(lower, dtype=wp.int32, device=device), band_size=band_size,
                     n_bands=n_bands, phases=phases)
 # Threads a CUDA step should have in flight to hide the latency of the neighbour gathers, and
@@ -121,8 +129,12 @@ def plan_launches(model, numerics: Numerics) -> LaunchPlan:
     common = {"lanes": lanes, "deterministic": numerics.deterministic}
     if evaluates_pairs(numerics, lanes, device):
         n, width = m.n_points, max(m.max_bonds, 1)
-        grid = m.bond_partner.numpy().reshape(n, width) if m.max_bonds else np.zeros((n, 1), np.int32)
-        plan = plan_pairs(grid, m.bond_count.numpy(), threads, device)
+        if m.stencil is not None:
+            reach = int(m.stencil.offsets_host[:, 3].max(initial=0))
+            plan = plan_pairs(None, m.bond_count.numpy(), threads, device, reach)
+        else:
+            grid = m.bond_partner.numpy().reshape(n, width) if m.max_bonds else np.zeros((n, 1), np.int32)
+            plan = plan_pairs(grid, m.bond_count.numpy(), threads, device)
         pool = ThreadPoolExecutor(max_workers=threads) if threads > 1 and plan.n_bands > 1 else None
         return LaunchPlan(partition_bounds=[0, n], pair_plan=plan, pool=pool,
                           cpu_threads=threads if pool is not None else 1, **common)

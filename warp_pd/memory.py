@@ -25,29 +25,37 @@ def family_size(horizon_ratio: float) -> int:
     return len(bulk_offsets(horizon_ratio, BOND_TOLERANCE))
 
 
-def estimate_bytes(config: Scenario) -> int:
-    """Memory of the model and state [bytes]: per bond slot the partner index (4 B) and its
-    neighbour search's scratch (4 B), the plastic stretch (4 or 8 B) where the material
-    yields, a flag (1 B) where it breaks and does not yield, the surface factor where on;
-    per point POINT_BYTES."""
+def estimate_bytes(config: Scenario, layout: str = "explicit") -> int:
+    """Memory of the model and state [bytes]: per bond slot, in the explicit layout, the partner
+    index (4 B) and its neighbour search's scratch (4 B) (the stencil layout stores neither);
+    the plastic stretch (4 or 8 B) where the material yields, a flag (1 B) where it breaks and
+    does not yield, the surface factor where on; per point POINT_BYTES."""
     body, mat = config.body, config.material
     n = int(np.prod(body.shape))
     wide = config.numerics.precision == "float64"
     scalar = 8 if wide else 4
-    per_bond = 8 + (scalar if mat.plastic else 0) + (1 if mat.damage and not mat.plastic else 0)
-    per_bond += scalar if body.surface_correction != "none" else 0
+    per_bond = (8 if layout == "explicit" else 0) + (scalar if mat.plastic else 0)
+    per_bond += (1 if mat.damage and not mat.plastic else 0) + (scalar if body.surface_correction != "none" else 0)
     return n * family_size(body.horizon_ratio) * per_bond + n * (POINT_BYTES_FP64 if wide else POINT_BYTES_FP32)
 
 
-def check_fits(config: Scenario, device: str) -> None:
-    """Refuse a model that would not fit the device's free memory."""
-    need = estimate_bytes(config)
+def choose_layout(config: Scenario, device: str) -> str:
+    """numerics.bond_layout, with 'auto' resolved: the explicit layout (measured the faster on
+    the CPU, docs/performance.md) where it fits the device, else the stencil, which stores
+    8 B less per bond. Refuses a model that fits in neither."""
+    asked = config.numerics.bond_layout
     free = free_bytes(device)
-    if free is not None and need > SHARE_OF_FREE * free:
-        n = int(np.prod(config.body.shape))
-        raise WarpPdError(f"{config.body.name}: {n:,} points with {family_size(config.body.horizon_ratio)} bonds each "
-                          f"need about {need / 1e9:,.2f} GB; {device} has {free / 1e9:,.2f} GB free. Use a coarser "
-                          "spacing, a smaller horizon_ratio, float32, or a larger device")
+    usable = None if free is None else SHARE_OF_FREE * free
+    layouts = ["explicit", "stencil"] if asked == "auto" else [asked]
+    for layout in layouts:
+        if usable is None or estimate_bytes(config, layout) <= usable:
+            return layout
+    need = estimate_bytes(config, layouts[-1])
+    n = int(np.prod(config.body.shape))
+    hint = "" if layouts[-1] == "stencil" else ", numerics.bond_layout = 'stencil' (8 B less per bond)"
+    raise WarpPdError(f"{config.body.name}: {n:,} points with {family_size(config.body.horizon_ratio)} bonds each "
+                      f"need about {need / 1e9:,.2f} GB; {device} has {free / 1e9:,.2f} GB free. Use a coarser "
+                      f"spacing, a smaller horizon_ratio, float32{hint}, or a larger device")
 
 
 def free_bytes(device: str) -> int | None:

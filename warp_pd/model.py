@@ -16,9 +16,10 @@ from .config import Scenario
 from .geometry import boundary_sets, lattice_points, start_center, unit
 from .errors import WarpPdError
 from .kernels.fixed_point import MAX_POINTS, push_quantum_kg_m
-from .kernels.neighbors import build_bond_list
+from .kernels.neighbors import build_bond_list, check_slot_count, slot_strides
 from .kernels.types import SCALARS, vec3_of
-from .memory import check_fits
+from .memory import choose_layout
+from .stencil import Stencil, build_stencil, stencil_partners
 from .surface import bond_factors
 
 # Bonds join points with |xi| <= delta (1 + BOND_TOLERANCE): lattice distances that equal the
@@ -92,7 +93,8 @@ class Model:
     push_quantum_kg_m: float  # fixed-point quantum of the contact sums (kernels/fixed_point.py)
     x0: wp.array  # reference positions [m]
     x0_host: np.ndarray  # float64 copy [m]
-    bond_partner: wp.array  # int32, slot k of point i at k * slot_stride + i * point_stride
+    explicit_partner: wp.array | None  # int32, slot k of point i at k * slot_stride + i * point_stride
+    stencil: Stencil | None  # the stencil layout's tables (partners from the index); None: explicit
     slot_stride: int
     point_stride: int
     bond_count: wp.array  # int32 per point
@@ -120,6 +122,36 @@ class Model:
     probe_names: list[str]
     probe_index: wp.array  # int32 per probe: the watched point
     probe_direction: wp.array  # vec3d per probe: unit direction of the recorded displacement
+    _placeholders: list | None = None
+
+    @property
+    def bond_layout(self) -> str:
+        """'stencil' (partners and x0_j from the lattice index) or 'explicit' (stored per bond)."""
+        return "stencil" if self.stencil is not None else "explicit"
+
+    @property
+    def bond_partner(self) -> wp.array:
+        """The partner of every slot, stored: the explicit layout's own array, or in the stencil
+        layout one made from the tables the first time something asks (the energy series, the
+        contact pair list, the host's walks over bonds); the bond forces never need it."""
+        if self.explicit_partner is None:
+            grid = stencil_partners(self.stencil)
+            self.explicit_partner = wp.array(grid_as_slots(grid.T, self.bond_major), dtype=wp.int32,
+                                             device=self.device)
+        return self.explicit_partner
+
+    @property
+    def layout_inputs(self) -> list:
+        """The stencil tables as the bond kernels take them; placeholders in the explicit layout."""
+        if self.stencil is not None:
+            return self.stencil.inputs
+        if self._placeholders is None:
+            d = self.device
+            self._placeholders = [wp.vec3i(1, 1, 1), 0, wp.zeros(1, dtype=wp.vec4i, device=d),
+                                  wp.zeros(1, dtype=wp.int16, device=d), wp.zeros(1, dtype=wp.int32, device=d),
+                                  wp.zeros(1, dtype=self.vec3, device=d), wp.zeros(1, dtype=wp.int32, device=d),
+                                  wp.zeros(1, dtype=wp.int16, device=d), wp.zeros(1, dtype=wp.int32, device=d)]
+        return self._placeholders
 
     @property
     def broken_in_stretch(self) -> bool:
@@ -231,15 +263,24 @@ def build_model(config: Scenario, device: str, timings: dict | None = None) -> M
     if n > MAX_POINTS:
         raise WarpPdError(f"{body.name}: {n:,} points; at most {MAX_POINTS:,} keep the damage sums exact "
                           "(kernels/fixed_point.py)")
-    check_fits(config, device)  # before anything is allocated
+    layout = choose_layout(config, device)  # refuses a model too large before anything is allocated
     points = lattice_points(body)
     dx = body.dx
     delta = body.horizon_ratio * dx
 
     t0 = time.perf_counter()
+    stencil, partner = None, None
     try:
-        partner, count, max_bonds, (slot_stride, point_stride) = build_bond_list(
-            points, delta * (1.0 + BOND_TOLERANCE), device)
+        if layout == "stencil":
+            stencil = build_stencil(body.shape, body.origin_m, dx, delta * (1.0 + BOND_TOLERANCE), scalar, device)
+            counts = stencil.class_count_host[stencil.point_class_host]
+            max_bonds = int(counts.max())
+            slot_stride, point_stride = slot_strides(n, max_bonds, device)
+            check_slot_count(n, max_bonds)
+            count = wp.array(counts, dtype=wp.int32, device=device)
+        else:
+            partner, count, max_bonds, (slot_stride, point_stride) = build_bond_list(
+                points, delta * (1.0 + BOND_TOLERANCE), device)
     except OverflowError as err:
         raise WarpPdError(str(err)) from None
     n_bonds = int(count.numpy().sum())
@@ -275,7 +316,7 @@ def build_model(config: Scenario, device: str, timings: dict | None = None) -> M
         point_mass_kg=mat.density_kg_m3 * volume,
         push_quantum_kg_m=push_quantum_kg_m(n, mat.density_kg_m3 * volume, max(cylinders.radius_m, default=0.0)),
         x0=wp.array(x0_np, dtype=vec3_of(scalar), device=device), x0_host=points,
-        bond_partner=partner, slot_stride=slot_stride, point_stride=point_stride,
+        explicit_partner=partner, stencil=stencil, slot_stride=slot_stride, point_stride=point_stride,
         bond_count=count, max_bonds=max_bonds, n_bonds=n_bonds,
         c0=micromodulus_scale(config), inv_delta2=1.0 / delta**2,
         parabolic=body.micromodulus == "parabolic", plastic=mat.plastic, damage=mat.damage,

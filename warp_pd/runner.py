@@ -133,7 +133,7 @@ class Run:
         period = self.sched.flush_steps
         flush = SeriesFlush(s, record, writer, self.sched.every, period, flushed)
         snapshots = Snapshots(snaps, m, s, self.dt_s, self.sched.snapshot_steps) if snaps is not None else None
-        checkpoint_attrs = {"slot_stride": m.slot_stride, "point_stride": m.point_stride,
+        checkpoint_attrs = {"slot_stride": m.slot_stride, "point_stride": m.point_stride, "bond_layout": m.bond_layout,
                             "scenario_toml": self.loaded.text, "scenario_source": self.loaded.source,
                             "device": m.device, "particles": m.n_points, **versions()}
         checkpoints = Checkpoints(out, s, record, checkpoint_attrs, snapshots, clock, self.checkpoint_every_s, period,

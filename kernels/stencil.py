@@ -1,0 +1,54 @@
+"""Device helpers of the stencil bond layout (warp_pd/stencil.py builds its tables): a point's
+lattice cell, the row of its class, and a reference position from the per-axis tables."""
+
+import functools
+
+import warp as wp
+
+
+@wp.func
+def lattice_cell(i: wp.int32, dims: wp.vec3i):
+    """(a, b, c) of point i = a + n0 (b + n1 c)."""
+    t = i / dims[0]
+    return wp.vec3i(i - t * dims[0], t - (t / dims[1]) * dims[1], t / dims[1])
+
+
+@wp.func
+def cell_class(cell: wp.vec3i, dims: wp.vec3i, class_step: wp.array(dtype=wp.int32)):
+    """The class of a cell: how far it is from each face, clipped at the stencil's reach."""
+    return class_step[cell[0]] + class_step[dims[0] + cell[1]] + class_step[dims[0] + dims[1] + cell[2]]
+
+
+@functools.cache
+def position_func(vec3):
+    """x0 of the point in `cell` from the per-axis tables: three entries, two of them zero in each
+    component, so the sum is exactly x0 as stored."""
+
+    @wp.func
+    def cell_position(cell: wp.vec3i, dims: wp.vec3i, coords: wp.array(dtype=vec3)):
+        return coords[cell[0]] + coords[dims[0] + cell[1]] + coords[dims[0] + dims[1] + cell[2]]
+
+    return cell_position
+
+
+@wp.func
+def cell_shift(cell: wp.vec3i, offset: wp.vec4i):
+    """The cell at index-axis offset (offset[0], offset[1], offset[2]) from `cell`."""
+    return wp.vec3i(cell[0] + offset[0], cell[1] + offset[1], cell[2] + offset[2])
+
+
+@wp.func
+def stencil_reverse(b: wp.int32, j: wp.int32, cell_j: wp.vec3i, number: wp.int32, reverse: wp.array(dtype=wp.int32),
+                    width: wp.int32, dims: wp.vec3i, class_step: wp.array(dtype=wp.int32), size: wp.int32,
+                    slot_of: wp.array(dtype=wp.int16), opposite: wp.array(dtype=wp.int32)):
+    """Point-major slot of bond (j, i), for bond (i, j) in slot b at stencil offset `number`: the
+    opposite offset's place in j's class."""
+    return j * width + wp.int32(slot_of[cell_class(cell_j, dims, class_step) * size + opposite[number]])
+
+
+@wp.func
+def explicit_reverse(b: wp.int32, j: wp.int32, cell_j: wp.vec3i, number: wp.int32, reverse: wp.array(dtype=wp.int32),
+                     width: wp.int32, dims: wp.vec3i, class_step: wp.array(dtype=wp.int32), size: wp.int32,
+                     slot_of: wp.array(dtype=wp.int16), opposite: wp.array(dtype=wp.int32)):
+    """The slot of bond (j, i), stored per slot in the explicit layout."""
+    return reverse[b]

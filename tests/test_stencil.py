@@ -1,0 +1,136 @@
+"""The stencil bond layout: partners and reference positions from the lattice index give the
+explicit layout's bonds, slots, forces, breaks and yields. The arithmetic of a bond is the
+same in both (xi = x0_j - x0_i from the same rounded positions), so on the CPU the two agree
+to the last bit; on CUDA the compiler may fuse the two layouts' operations differently, so
+there they agree to round-off."""
+
+import numpy as np
+import pytest
+import warp as wp
+
+from warp_pd.kernels.bonds import eval_bond_forces
+from warp_pd.model import BOND_TOLERANCE, build_model
+from warp_pd.stencil import build_stencil, stencil_partners
+from .conftest import Sim, make_scenario
+from .test_neighbors import brute_force_bonds
+
+
+@pytest.mark.parametrize("shape, ratio", [((6, 5, 4), 3.0), ((9, 7, 3), 3.0), ((5, 5, 5), 2.0), ((12, 2, 1), 3.0),
+                                          ((7, 8, 9), 4.0), ((4, 3, 2), 1.5)])
+def test_stencil_partners_are_the_brute_force_bonds(shape, ratio):
+    # Every point's partners, in ascending index, against the O(n^2) search.
+    cfg = make_scenario(body={"points": list(shape), "horizon_ratio": ratio}, numerics={"bond_layout": "stencil"})
+    model = build_model(cfg, "cpu")
+    assert model.bond_layout == "stencil"
+    grid = stencil_partners(model.stencil)
+    ref = brute_force_bonds(model.x0_host, model.horizon_m)
+    for i, bonds in enumerate(ref):
+        assert grid[i][grid[i] >= 0].tolist() == sorted(bonds)
+    assert model.n_bonds == sum(len(b) for b in ref)
+    assert model.max_bonds == max(len(b) for b in ref)
+
+
+def test_stencil_reverse_tables_point_back():
+    # slot_of[class(j)][opposite[s]] is the slot of (j, i) for every bond (i, j) at offset s.
+    cfg = make_scenario(body={"points": [9, 7, 3]}, numerics={"bond_layout": "stencil"})
+    model = build_model(cfg, "cpu")
+    st = model.stencil
+    grid = stencil_partners(st)
+    S = st.size
+    slot_of = st.slot_of.numpy().reshape(-1, S)
+    opposite = st.opposite.numpy()
+    for i in range(model.n_points):
+        for k in range(model.bond_count.numpy()[i]):
+            j = grid[i, k]
+            number = st.class_rows_host[st.point_class_host[i], k]
+            back = slot_of[st.point_class_host[j], opposite[number]]
+            assert grid[j, back] == i
+
+
+def _loaded(cfg, device, u_field):
+    sim = Sim(cfg, device)
+    sim.state.u.assign(u_field(sim.model.x0_host))
+    eval_bond_forces(sim.model, sim.state, sim.solver.plan)
+    s = sim.state
+    return sim, (s.acceleration().copy(), s.broken_count.numpy().copy(), s.broken_total.numpy().sum(),
+                 s.damage_total(), s.plastic_stretch.numpy().copy())
+
+
+def _crack_and_squeeze(x):
+    u = np.zeros_like(x)
+    u[x[:, 0] > x[:, 0].mean() + 0.013, 0] = 0.05  # opens the bonds across a plane: breaks
+    return u + 2e-3 * np.sin(7.0 * x)  # beyond yield in compression in places: yields
+
+
+@pytest.mark.parametrize("evaluation", ["directed", "pairs"])
+@pytest.mark.parametrize("extra", [{}, {"material": {"broken_bond_compression": "capped"}},
+                                   {"body": {"points": [10, 6, 3], "surface_correction": "energy"}}])
+def test_layouts_give_the_same_forces_breaks_and_yields(device, evaluation, extra):
+    if evaluation == "pairs" and device != "cpu":
+        pytest.skip("pairs run on the CPU only")
+    out = {}
+    for layout in ("explicit", "stencil"):
+        changes = {"body": {"points": [11, 7, 5]}, "numerics": {"bond_layout": layout, "bond_evaluation": evaluation}}
+        for section, values in extra.items():
+            changes[section] = {**changes.get(section, {}), **values}
+        sim, out[layout] = _loaded(make_scenario(**changes), device, _crack_and_squeeze)
+        assert sim.model.bond_layout == layout
+    (a, broken_a, total_a, dmg_a, sp_a), (b, broken_b, total_b, dmg_b, sp_b) = out["explicit"], out["stencil"]
+    assert broken_a.sum() > 0 and (sp_a != 0).any()  # the field breaks and yields bonds
+    assert np.array_equal(broken_a, broken_b) and total_a == total_b and dmg_a == dmg_b
+    assert np.array_equal(sp_a, sp_b)  # the same slots: per-bond state laid out identically
+    if device == "cpu":
+        assert np.array_equal(a, b)
+    else:
+        # the same terms in the same order; contraction into FMAs may differ: |da| <= 1e-5 max|a|
+        assert np.abs(a - b).max() <= 1e-5 * np.abs(a).max()
+
+
+def test_stencil_positions_are_x0_exactly():
+    # The per-axis tables summed give the stored x0 of every point, in both precisions.
+    for precision in ("float32", "float64"):
+        cfg = make_scenario(body={"points": [7, 4, 5], "origin_m": [-0.37, 0.11, 2.3]},
+                            numerics={"precision": precision, "bond_layout": "stencil"})
+        model = build_model(cfg, "cpu")
+        st = model.stencil
+        coords = st.coords.numpy()
+        n0, n1, n2 = st.dims
+        i = np.arange(model.n_points)
+        a, b, c = i % n0, (i // n0) % n1, i // (n0 * n1)
+        assert np.array_equal(coords[a] + coords[n0 + b] + coords[n0 + n1 + c], model.x0.numpy())
+
+
+def test_explicit_partners_made_from_the_stencil_match_the_search(device):
+    explicit = build_model(make_scenario(body={"points": [8, 6, 5]}, numerics={"bond_layout": "explicit"}), device)
+    stencil = build_model(make_scenario(body={"points": [8, 6, 5]}, numerics={"bond_layout": "stencil"}), device)
+    assert stencil.explicit_partner is None  # nothing stored until asked
+    assert np.array_equal(stencil.bond_partner.numpy(), explicit.bond_partner.numpy())
+    assert stencil.strides == explicit.strides
+
+
+def test_stencil_tables_are_small():
+    # A 90 x 90 x 3 sheet with a 3 dx horizon: the tables are kilobytes, shared by all points.
+    st = build_stencil((90, 90, 3), (0.0, 0.0, 0.0), 0.1, 0.3 * (1 + BOND_TOLERANCE), wp.float32, "cpu")
+    table_bytes = sum(getattr(st, name).capacity for name in ("offsets", "class_rows", "class_step", "slot_of",
+                                                              "opposite", "coords", "class_first_upper"))
+    assert st.size == 120  # |d| <= 3 without d = (0, 0, +-3), which no 3-layer sheet holds
+    assert table_bytes < 100_000
+
+
+def test_auto_takes_the_stencil_where_only_it_fits(monkeypatch):
+    """The estimate (warp_pd/memory.py): per bond slot 8 B of partner index and search scratch
+    in the explicit layout and none in the stencil, 4 B of plastic stretch in both, 300 B per
+    point. With free memory between the two, 'auto' builds the stencil; below both, refused."""
+    import warp_pd.memory as memory
+    from warp_pd.errors import WarpPdError
+
+    cfg = make_scenario(body={"points": [10, 8, 6]})
+    explicit, stencil = memory.estimate_bytes(cfg, "explicit"), memory.estimate_bytes(cfg, "stencil")
+    assert explicit - stencil == 480 * 122 * 8  # 122 bonds an interior point at m = 3
+    monkeypatch.setattr(memory, "free_bytes", lambda device: explicit)  # 90% of it is usable
+    assert build_model(cfg, "cpu").bond_layout == "stencil"
+    monkeypatch.setattr(memory, "free_bytes", lambda device: 1.2 * explicit)
+    assert build_model(cfg, "cpu").bond_layout == "explicit"
+    monkeypatch.setattr(memory, "free_bytes", lambda device: stencil)
+    with pytest.raises(WarpPdError, match="need about"):
+        build_model(cfg, "cpu")

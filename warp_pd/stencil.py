@@ -1,0 +1,139 @@
+"""The stencil bond layout of a full box lattice: a point's partners as fixed offsets in the
+lattice index, found from small tables shared by all points instead of a stored partner per
+bond, and reference positions from the index instead of a gathered x0[j].
+
+The slots are those of the explicit layout, in the same order: slot k of point i is its k-th
+partner in ascending index. Offsets are sorted by their index offset lin(d), and a point near
+a face keeps the offsets that stay inside the box, in that order: its "class" (per axis, how
+far the point is from each face, clipped at the reach) picks the compacted row of offset
+numbers. So per-bond state (plastic stretch, broken marks, surface factors) is laid out
+identically in both layouts: a checkpoint of one resumes in the other as it is.
+
+Positions come from per-axis tables of x0's own values (origin + (a + 1/2) dx, rounded to the
+working precision), one table per index axis holding that coordinate in its physical
+component and zeros elsewhere: x0_i is the sum of three entries, exactly x0[i], so a bond's
+xi = x0_j - x0_i is the explicit kernel's to the last bit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from .geometry import lattice_axes_order
+from .kernels.types import vec3_of
+
+
+@dataclass
+class Stencil:
+    """Tables of a box lattice's bond stencil (device arrays) and their host copies."""
+
+    dims: tuple[int, int, int]  # points along the index axes, fastest first
+    offsets_host: np.ndarray  # (S, 4) int32: index-axis offsets d0, d1, d2 and lin = d0 + n0 d1 + n0 n1 d2
+    class_rows_host: np.ndarray  # (classes, S) int16: stencil number of compacted slot k; -1 past the count
+    class_count_host: np.ndarray  # (classes,) int32: bonds of a point of this class
+    point_class_host: np.ndarray  # (n,) int32
+    offsets: wp.array  # vec4i per stencil offset
+    class_rows: wp.array  # int16, classes * S
+    class_step: wp.array  # int32 per axis coordinate (n0 + n1 + n2): its class times the axis's class stride
+    class_first_upper: wp.array  # int32 per class: its first slot with lin > 0 (a partner of higher index)
+    slot_of: wp.array  # int16, classes * S: compacted slot of stencil number s in the class, -1 if absent
+    opposite: wp.array  # int32 per stencil number: that of -d
+    coords: wp.array  # vec3 per axis coordinate (n0 + n1 + n2): x0's component along that axis [m]
+
+    @property
+    def size(self) -> int:
+        """Offsets in the stencil (S): the slots of an interior point."""
+        return len(self.offsets_host)
+
+    @property
+    def inputs(self) -> list:
+        """The tables in the order the stencil kernels take them."""
+        n0, n1, n2 = self.dims
+        return [wp.vec3i(n0, n1, n2), self.size, self.offsets, self.class_rows, self.class_step, self.coords,
+                self.class_first_upper, self.slot_of, self.opposite]
+
+
+def _axis_classes(n: int, reach: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(class per coordinate, lowest and highest offset of each class): a coordinate's valid
+    offsets are [-min(a, reach), min(n - 1 - a, reach)], and coordinates alike in that share a class."""
+    a = np.arange(n)
+    lo, hi = np.minimum(a, reach), np.minimum(n - 1 - a, reach)
+    keys, cls = np.unique(lo * (reach + 1) + hi, return_inverse=True)
+    return cls.astype(np.int64), keys // (reach + 1), keys % (reach + 1)
+
+
+def build_stencil(shape, origin_m, dx_m: float, delta_m: float, scalar, device) -> Stencil:
+    """The stencil of a cell-centred box lattice (warp_pd.geometry.lattice_points) with bonds of
+    length <= delta_m (already including the bond tolerance) [m]."""
+    order = lattice_axes_order(shape)
+    dims = tuple(int(shape[a]) for a in order)
+    reach = [min(int(math.floor(delta_m / dx_m + 1e-9)), n - 1) for n in dims]
+    axes = [np.arange(-r, r + 1) for r in reach]
+    d = np.array(np.meshgrid(*axes, indexing="ij")).reshape(3, -1).T
+    keep = (np.sqrt((d.astype(np.float64) ** 2).sum(axis=1)) * dx_m <= delta_m) & d.any(axis=1)
+    d = d[keep]
+    n0, n1, _ = dims
+    lin = d[:, 0] + n0 * d[:, 1] + n0 * n1 * d[:, 2]
+    by_lin = np.lexsort((d[:, 0], d[:, 1], d[:, 2], lin))  # ties cannot both be valid at one point
+    d, lin = d[by_lin], lin[by_lin]
+    offsets = np.column_stack([d, lin]).astype(np.int32)
+    opposite = np.array([np.flatnonzero((d == -row).all(axis=1))[0] for row in d], dtype=np.int32)
+
+    per_axis = [_axis_classes(n, r) for n, r in zip(dims, reach)]
+    counts = [len(lo) for _, lo, _ in per_axis]
+    strides = [1, counts[0], counts[0] * counts[1]]
+    classes = int(np.prod(counts))
+    S = len(d)
+    rows = np.full((classes, S), -1, dtype=np.int16)
+    slot_of = np.full((classes, S), -1, dtype=np.int16)
+    class_count = np.zeros(classes, dtype=np.int32)
+    first_upper = np.zeros(classes, dtype=np.int32)
+    grid = np.array(np.meshgrid(*[np.arange(c) for c in counts], indexing="ij")).reshape(3, -1).T
+    for c0, c1, c2 in grid:
+        ok = np.ones(S, dtype=bool)
+        for p, cp in enumerate((c0, c1, c2)):
+            _, lo, hi = per_axis[p]
+            ok &= (d[:, p] >= -lo[cp]) & (d[:, p] <= hi[cp])
+        cls = c0 * strides[0] + c1 * strides[1] + c2 * strides[2]
+        mine = np.flatnonzero(ok)
+        rows[cls, : len(mine)] = mine
+        slot_of[cls, mine] = np.arange(len(mine))
+        class_count[cls] = len(mine)
+        first_upper[cls] = int((lin[mine] < 0).sum())
+
+    step = np.concatenate([cls * s for (cls, _, _), s in zip(per_axis, strides)]).astype(np.int32)
+    cell = np.indices(dims)  # point i = a + n0 (b + n1 c): index axis 0 fastest, as ravel(order="F")
+    point_class = sum(per_axis[p][0][cell[p].ravel(order="F")] * strides[p] for p in range(3))
+    coords = np.zeros((sum(dims), 3))
+    start = 0
+    for p, axis in enumerate(order):
+        # the same float64 expression as lattice_points, so the rounded values are x0's own
+        coords[start:start + dims[p], axis] = np.asarray(origin_m)[axis] + (np.arange(dims[p]) + 0.5) * dx_m
+        start += dims[p]
+    np_scalar = np.float32 if scalar is wp.float32 else np.float64
+
+    def arr(a, dtype):
+        return wp.array(a, dtype=dtype, device=device)
+
+    return Stencil(
+        dims=dims, offsets_host=offsets, class_rows_host=rows, class_count_host=class_count,
+        point_class_host=point_class.astype(np.int32),
+        offsets=arr(offsets, wp.vec4i), class_rows=arr(rows.ravel(), wp.int16), class_step=arr(step, wp.int32),
+        class_first_upper=arr(first_upper, wp.int32), slot_of=arr(slot_of.ravel(), wp.int16),
+        opposite=arr(opposite, wp.int32), coords=arr(coords.astype(np_scalar), vec3_of(scalar)))
+
+
+def stencil_partners(st: Stencil) -> np.ndarray:
+    """The explicit layout's partner grid (n, max_bonds), -1 past a point's count, from the
+    stencil: for tests and for the host code that walks partners."""
+    cls = st.point_class_host
+    rows = st.class_rows_host[cls]  # (n, S)
+    width = int(st.class_count_host.max()) if len(st.class_count_host) else 0
+    rows = rows[:, :width]
+    lin = np.append(st.offsets_host[:, 3], 0)  # index -1 -> offset 0, masked below
+    partner = np.arange(len(cls))[:, None] + lin[rows]
+    return np.where(rows >= 0, partner, -1).astype(np.int32)
