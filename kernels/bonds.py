@@ -22,7 +22,7 @@ import functools
 
 import warp as wp
 
-from .launch import LaunchPlan, launch_together
+from .launch import LaunchPlan, launch, launch_together
 from .pairs import pair_force_kernel
 from .fixed_point import damage_quanta
 from .stencil import cell_class, cell_shift, lattice_cell, position_func
@@ -215,12 +215,11 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -
     outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]
     bounds = plan.partition_bounds
 
-    def launch(part):
+    def launch_range(part):
         lo, hi = bounds[part], bounds[part + 1]
-        wp.launch(kernel, dim=(hi - lo) * plan.lanes, inputs=inputs + [lo, hi - lo, plan.lanes, part],
-                  outputs=outputs, device=m.device)
+        launch(kernel, (hi - lo) * plan.lanes, inputs + [lo, hi - lo, plan.lanes, part], outputs, m.device, state)
 
-    launch_together(plan.pool, launch, range(len(bounds) - 1))
+    launch_together(plan.pool, launch_range, range(len(bounds) - 1))
 
 
 def eval_pair_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -> None:
@@ -237,9 +236,8 @@ def eval_pair_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -
               m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield, m.s_cap]
     outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]
 
-    def launch(order):
-        wp.launch(kernel, dim=order.shape[0], inputs=inputs + [order, pairs.band_size], outputs=outputs,
-                  device=m.device)
+    def launch_band(order):
+        launch(kernel, order.shape[0], inputs + [order, pairs.band_size], outputs, m.device, state)
 
     for launches in pairs.phases:
-        launch_together(plan.pool, launch, launches)
+        launch_together(plan.pool, launch_band, launches)

@@ -15,6 +15,7 @@ import functools
 import warp as wp
 
 from .fixed_point import push_quanta
+from .launch import launch
 from .types import ModelArrays, StateArrays, vec3_of
 
 
@@ -81,11 +82,7 @@ def relocate_into_cylinders(model: ModelArrays, state: StateArrays, dt_s: float)
     cylinders = model.cylinders
     if cylinders.count == 0:
         return
-    wp.launch(
-        relocation_kernel(model.scalar, model.bc_index is not None),
-        dim=model.n_points,
-        inputs=[model.x0, state.u, state.v, model.bc_index, model.bc_mask, state.cylinder_center, cylinders.axis,
-                cylinders.radius, model.point_mass_kg, float(dt_s), 1.0 / model.push_quantum_kg_m],
-        outputs=[state.cylinder_push, state.contacts],
-        device=model.device,
-    )
+    launch(relocation_kernel(model.scalar, model.bc_index is not None), model.n_points,
+           [model.x0, state.u, state.v, model.bc_index, model.bc_mask, state.cylinder_center, cylinders.axis,
+            cylinders.radius, model.point_mass_kg, float(dt_s), 1.0 / model.push_quantum_kg_m],
+           [state.cylinder_push, state.contacts], model.device, state)

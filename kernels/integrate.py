@@ -9,6 +9,7 @@ import functools
 
 import warp as wp
 
+from .launch import launch
 from .types import ModelArrays, StateArrays, vec3_of
 
 
@@ -51,11 +52,6 @@ def integrate_kernel(scalar, has_bc: bool):
 
 def integrate(model: ModelArrays, state: StateArrays, lanes: int, dt_s: float) -> None:
     """v(n+1/2), u(n+1) from a(n), held in `lanes` partial sums per point."""
-    wp.launch(
-        integrate_kernel(model.scalar, model.bc_index is not None),
-        dim=model.n_points,
-        inputs=[state.u, state.v, state.acc, model.bc_index, model.bc_velocity, model.bc_mask, int(lanes),
-                float(dt_s)],
-        outputs=[state.nonfinite],
-        device=model.device,
-    )
+    launch(integrate_kernel(model.scalar, model.bc_index is not None), model.n_points,
+           [state.u, state.v, state.acc, model.bc_index, model.bc_velocity, model.bc_mask, int(lanes), float(dt_s)],
+           [state.nonfinite], model.device, state)

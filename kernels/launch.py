@@ -3,8 +3,12 @@ host by warp_pd/launch_plan.py), and launching from several CPU threads at once.
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
+
+import warp as wp
 
 from .pairs import PairPlan
 
@@ -41,3 +45,42 @@ def launch_together(pool: ThreadPoolExecutor | None, launch, items) -> None:
         return
     for future in [pool.submit(launch, item) for item in items]:
         future.result()
+
+
+class RecordedLaunches:
+    """CPU launches recorded once and replayed. Packing the arguments of a launch costs Python
+    about 67 us for the bond kernels' 35 arguments, replaying a recorded one 12 us (2-core CPU,
+    2026-12-17), and a small body's step makes 6 to 10 launches. An entry is keyed by the
+    kernel, the size and every argument (arrays by identity); it keeps its arrays alive, so an
+    identity in a key is never reused by another array while the entry exists."""
+
+    LIMIT = 64  # entries at most, the oldest dropped first
+
+    def __init__(self):
+        self.entries: OrderedDict = OrderedDict()
+        self.lock = threading.Lock()  # the CPU ranges launch from several threads
+
+    def launch(self, kernel, dim: int, inputs: list, outputs: list, device: str) -> None:
+        args = [*inputs, *outputs]
+        key = (kernel, dim, *(("a", id(a)) if isinstance(a, wp.array) else ("v", str(a)) for a in args))
+        with self.lock:  # recording is not safe from two threads at once
+            entry = self.entries.get(key)
+            if entry is None:
+                entry = (wp.launch(kernel, dim=dim, inputs=inputs, outputs=outputs, device=device, record_cmd=True),
+                         args)
+                self.entries[key] = entry
+                while len(self.entries) > self.LIMIT:
+                    self.entries.popitem(last=False)
+        entry[0].launch()
+
+
+def launch(kernel, dim: int, inputs: list, outputs: list, device: str, state) -> None:
+    """wp.launch, but on the CPU replayed from a recording kept with `state` (the step's
+    arguments are the same every step). On CUDA, blocks of steps are CUDA graphs already."""
+    if device != "cpu":
+        wp.launch(kernel, dim=dim, inputs=inputs, outputs=outputs, device=device)
+        return
+    recorded = state.__dict__.get("_recorded_launches")
+    if recorded is None:
+        recorded = state.__dict__.setdefault("_recorded_launches", RecordedLaunches())
+    recorded.launch(kernel, dim, inputs, outputs, device)

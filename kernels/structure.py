@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import warp as wp
 
 from .fixed_point import DAMAGE_ONE
+from .launch import launch
 from .types import ModelArrays, StateArrays, vec3_of
 
 
@@ -155,14 +156,9 @@ def advance(model: ModelArrays, state: StateArrays, dt_s: float, every: int, com
     """The oscillator to u_s(n+1) under F(n), row n of the series if n is a multiple of
     `every`, the cylinders to t(n+1); with `commit` False only the row (the state stays)."""
     c = model.cylinders
-    wp.launch(
-        advance_kernel(model.scalar),
-        dim=1,
-        inputs=[float(dt_s), c.sdof_cylinder, c.mass_kg, c.stiffness_N_m, c.damping_N_s_m,
-                c.center0, c.velocity, c.load_direction, model.n_points, int(every), model.push_quantum_kg_m,
-                int(commit)],
-        outputs=[state.step, state.sdof_state, state.cylinder_push, state.contacts, state.cylinder_center,
-                 state.broken_total, state.damage_sum, state.u, model.probe_index, model.probe_direction,
-                 state.history],
-        device=model.device,
-    )
+    launch(advance_kernel(model.scalar), 1,
+           [float(dt_s), c.sdof_cylinder, c.mass_kg, c.stiffness_N_m, c.damping_N_s_m, c.center0, c.velocity,
+            c.load_direction, model.n_points, int(every), model.push_quantum_kg_m, int(commit)],
+           [state.step, state.sdof_state, state.cylinder_push, state.contacts, state.cylinder_center,
+            state.broken_total, state.damage_sum, state.u, model.probe_index, model.probe_direction, state.history],
+           model.device, state)
