@@ -20,11 +20,13 @@ from .types import ModelArrays, StateArrays, vec3_of
 
 
 @functools.cache
-def relocation_kernel(scalar, has_bc: bool):
+def relocation_func(scalar, has_bc: bool):
+    """relocate_point(i, ...): point i out of every cylinder, its push added to the sums."""
     vec3 = vec3_of(scalar)
 
-    @wp.kernel(module="unique", enable_backward=False)
-    def relocate(
+    @wp.func
+    def relocate_point(
+        i: int,
         x0: wp.array(dtype=vec3),
         u: wp.array(dtype=vec3),
         v: wp.array(dtype=vec3),
@@ -39,7 +41,6 @@ def relocation_kernel(scalar, has_bc: bool):
         push: wp.array(dtype=wp.int64),
         contacts: wp.array(dtype=wp.int32),
     ):
-        i = wp.tid()
         free = wp.vec3d(1.0, 1.0, 1.0)
         if wp.static(has_bc):
             b_set = bc_index[i]
@@ -73,6 +74,33 @@ def relocation_kernel(scalar, has_bc: bool):
         if wp.length_sq(moved) > wp.float64(0.0):
             u[i] = u[i] + vec3(moved)
             v[i] = v[i] + vec3(moved / dt)
+
+    return relocate_point
+
+
+@functools.cache
+def relocation_kernel(scalar, has_bc: bool):
+    vec3 = vec3_of(scalar)
+    relocate_point = relocation_func(scalar, has_bc)
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def relocate(
+        x0: wp.array(dtype=vec3),
+        u: wp.array(dtype=vec3),
+        v: wp.array(dtype=vec3),
+        bc_index: wp.array(dtype=wp.int32),
+        bc_mask: wp.array(dtype=vec3),
+        center: wp.array(dtype=wp.vec3d),
+        axis: wp.array(dtype=wp.vec3d),
+        radius: wp.array(dtype=wp.float64),
+        point_mass_kg: wp.float64,
+        dt: wp.float64,
+        inv_quantum: wp.float64,
+        push: wp.array(dtype=wp.int64),
+        contacts: wp.array(dtype=wp.int32),
+    ):
+        relocate_point(wp.tid(), x0, u, v, bc_index, bc_mask, center, axis, radius, point_mass_kg, dt, inv_quantum,
+                       push, contacts)
 
     return relocate
 

@@ -3,22 +3,29 @@ v(n+1/2) = v(n-1/2) + a(n) dt,  u(n+1) = u(n) + v(n+1/2) dt.
 a(n) arrives as `lanes` partial sums per point (kernels/bonds.py), added here in lane order.
 Points of a boundary set take the set's prescribed velocity in the components it prescribes
 (all three when fixed, one for a symmetry plane); the other components integrate freely.
+
+With cylinders, the relocation contact (kernels/contact.py) needs nothing but the point's own
+u(n+1) and the cylinders' positions at t(n+1), which the structure's update has set before:
+one kernel integrates each point and relocates it, a launch (and a pass over u and v) less
+per step than two kernels, with the same arithmetic in the same order.
 """
 
 import functools
 
 import warp as wp
 
+from .contact import relocation_func
 from .launch import launch
 from .types import ModelArrays, StateArrays, vec3_of
 
 
 @functools.cache
-def integrate_kernel(scalar, has_bc: bool):
+def integration_func(scalar, has_bc: bool):
     vec3 = vec3_of(scalar)
 
-    @wp.kernel(module="unique", enable_backward=False)
-    def integrate(
+    @wp.func
+    def integrate_point(
+        i: int,
         u: wp.array(dtype=vec3),
         v: wp.array(dtype=vec3),
         acc: wp.array(dtype=vec3),
@@ -29,7 +36,6 @@ def integrate_kernel(scalar, has_bc: bool):
         dt: scalar,
         nonfinite: wp.array(dtype=wp.int32),
     ):
-        i = wp.tid()
         n = v.shape[0]
         a = acc[i]
         for lane in range(1, lanes):
@@ -47,11 +53,53 @@ def integrate_kernel(scalar, has_bc: bool):
         if not (wp.isfinite(ui[0]) and wp.isfinite(ui[1]) and wp.isfinite(ui[2])):
             nonfinite[0] = 1
 
+    return integrate_point
+
+
+@functools.cache
+def integrate_kernel(scalar, has_bc: bool, relocates: bool = False):
+    """The leapfrog update of each point; with `relocates`, then its relocation out of the cylinders."""
+    vec3 = vec3_of(scalar)
+    integrate_point = integration_func(scalar, has_bc)
+    relocate_point = relocation_func(scalar, has_bc)
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def integrate(
+        u: wp.array(dtype=vec3),
+        v: wp.array(dtype=vec3),
+        acc: wp.array(dtype=vec3),
+        bc_index: wp.array(dtype=wp.int32),
+        bc_velocity: wp.array(dtype=vec3),
+        bc_mask: wp.array(dtype=vec3),
+        lanes: wp.int32,
+        dt: scalar,
+        x0: wp.array(dtype=vec3),
+        center: wp.array(dtype=wp.vec3d),
+        axis: wp.array(dtype=wp.vec3d),
+        radius: wp.array(dtype=wp.float64),
+        point_mass_kg: wp.float64,
+        dt64: wp.float64,
+        inv_quantum: wp.float64,
+        nonfinite: wp.array(dtype=wp.int32),
+        push: wp.array(dtype=wp.int64),
+        contacts: wp.array(dtype=wp.int32),
+    ):
+        i = wp.tid()
+        integrate_point(i, u, v, acc, bc_index, bc_velocity, bc_mask, lanes, dt, nonfinite)
+        if wp.static(relocates):
+            relocate_point(i, x0, u, v, bc_index, bc_mask, center, axis, radius, point_mass_kg, dt64, inv_quantum,
+                           push, contacts)
+
     return integrate
 
 
-def integrate(model: ModelArrays, state: StateArrays, lanes: int, dt_s: float) -> None:
-    """v(n+1/2), u(n+1) from a(n), held in `lanes` partial sums per point."""
-    launch(integrate_kernel(model.scalar, model.bc_index is not None), model.n_points,
-           [state.u, state.v, state.acc, model.bc_index, model.bc_velocity, model.bc_mask, int(lanes), float(dt_s)],
-           [state.nonfinite], model.device, state)
+def integrate(model: ModelArrays, state: StateArrays, lanes: int, dt_s: float, relocate: bool = False) -> None:
+    """v(n+1/2), u(n+1) from a(n), held in `lanes` partial sums per point; with `relocate` (and
+    cylinders) each point then relocated out of them, as kernels/contact.py does in a launch of its own."""
+    c = model.cylinders
+    relocates = relocate and c.count > 0
+    launch(integrate_kernel(model.scalar, model.bc_index is not None, relocates), model.n_points,
+           [state.u, state.v, state.acc, model.bc_index, model.bc_velocity, model.bc_mask, int(lanes), float(dt_s),
+            model.x0, state.cylinder_center, c.axis, c.radius, model.point_mass_kg, float(dt_s),
+            1.0 / model.push_quantum_kg_m],
+           [state.nonfinite, state.cylinder_push, state.contacts], model.device, state)

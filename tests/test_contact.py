@@ -45,3 +45,34 @@ def test_relocation_and_momentum_force(device, axis):
         if moved:
             assert np.isclose(dist, radius, rtol=1e-9).sum() >= moved  # the moved ones lie on it
         assert force[0] >= 0.0  # the body pushes the cylinder back along +x
+
+
+def test_fused_step_gives_the_separate_kernels_series(device):
+    """The integrator and the relocation in one kernel do each point's arithmetic in the same
+    order as two launches: the same series, bit for bit on the CPU (on CUDA to round-off of
+    float32: 1e-6 of the largest value, should the compiler fuse across the former boundary)."""
+    from warp_pd.solver import Solver
+
+    cfg = make_scenario(
+        body={"points": [10, 6, 3]}, time={"dt_s": 1e-5, "duration_s": 3e-3},
+        cylinders={"pin": {"diameter_m": 0.4, "axis": [0.0, 0.0, 1.0], "center_m": [1.16, 0.25, 0.0],
+                           "speed_m_s": 20.0, "direction": [-1.0, 0.0, 0.0],
+                           "sdof": {"mass_kg": 50.0, "stiffness_N_m": 1e6, "damping_ratio": 0.05}}},
+        boundary={"fixed_faces": ["x-"]})
+    sim = Sim(cfg, device)
+    runs = []
+    for fused in (True, False):
+        with Solver(sim.model, cfg.numerics, 1, fused=fused) as solver:
+            state = solver.new_state(history_rows=300)
+            for _ in range(300):
+                solver.step(state, cfg.time.dt_s)
+            runs.append((state.history.numpy().copy(), state.u.numpy().copy(), state.broken_total.numpy().sum()))
+    (h1, u1, b1), (h2, u2, b2) = runs
+    from warp_pd.kernels.structure import RowLayout
+
+    force, oscillator = h1[:, RowLayout(1, 0).force(0)], h1[:, RowLayout.U]
+    assert np.abs(force).max() > 0 and np.abs(oscillator).max() > 0 and b1 > 0  # pushed, moved, broke bonds
+    if device == "cpu":
+        assert np.array_equal(h1, h2) and np.array_equal(u1, u2) and b1 == b2
+    else:
+        assert np.abs(h1 - h2).max() <= 1e-6 * np.abs(h1).max() and np.abs(u1 - u2).max() <= 1e-6 * np.abs(u1).max()

@@ -40,12 +40,14 @@ class Solver:
     """Steps a model: owns the launch plan (and its CPU threads: `close()`, or use `with`).
 
     `record_every`: a series row every this many steps; `device_columns`: outputs that fill
-    extra columns of each row on the device.
+    extra columns of each row on the device; `fused` False launches the integrator and the
+    relocation contact apart (the same arithmetic: for comparing).
     """
 
     def __init__(self, model: Model, numerics: Numerics | None = None, record_every: int = 1,
-                 device_columns: Sequence[DeviceColumns] = ()):
+                 device_columns: Sequence[DeviceColumns] = (), fused: bool = True):
         self.model = model
+        self.fused = fused  # integrator and relocation contact in one kernel (kernels/integrate.py)
         self.plan: LaunchPlan = plan_launches(model, numerics or Numerics())
         weakref.finalize(self, self.plan.close)  # the pool goes with the solver even without close()
         self.record_every = record_every
@@ -64,8 +66,11 @@ class Solver:
         """Advance `state` from t(n) to t(n+1) = t(n) + dt_s."""
         m = self.model
         self._forces_and_row(state, dt_s, commit=True)
-        integrate(m, state, self.plan.lanes, dt_s)  # v(n+1/2), u(n+1)
-        relocate_into_cylinders(m, state, dt_s)  # contact at t(n+1): F(n+1)
+        if self.fused:
+            integrate(m, state, self.plan.lanes, dt_s, relocate=True)  # v(n+1/2), u(n+1); contact: F(n+1)
+        else:
+            integrate(m, state, self.plan.lanes, dt_s)  # v(n+1/2), u(n+1)
+            relocate_into_cylinders(m, state, dt_s)  # contact at t(n+1): F(n+1)
         if m.short_range is not None:
             check_skin(m, state)  # flag a rebuild of the pair list for the next step
 

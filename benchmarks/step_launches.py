@@ -1,0 +1,59 @@
+"""What the CPU step's launches cost: each launch packed anew by wp.launch against replayed
+from a recording (kernels/launch.py), and the integrator and the relocation contact as one
+kernel or two (kernels/integrate.py), on the 1e4 block and the ice case, rounds interleaved
+in one process.
+
+    python benchmarks/step_launches.py --rounds 3 --steps 300
+"""
+import argparse
+import time
+
+import warp as wp
+
+from warp_pd.warp_start import quiet_warp
+
+quiet_warp()
+wp.init()
+import warp_pd.kernels.launch as launches  # noqa: E402
+from warp_pd.bench import _precompress, block_scenario, ice_scenario  # noqa: E402
+from warp_pd.model import build_model  # noqa: E402
+from warp_pd.solver import Solver  # noqa: E402
+
+ap = argparse.ArgumentParser()
+ap.add_argument("--rounds", type=int, default=3)
+ap.add_argument("--steps", type=int, default=300)
+args = ap.parse_args()
+
+recorded = launches.RecordedLaunches.launch
+
+
+def packed(self, kernel, dim, inputs, outputs, device):
+    wp.launch(kernel, dim=dim, inputs=inputs, outputs=outputs, device=device)
+
+
+VARIANTS = {"packed, 2 kernels": (packed, False), "recorded, 2 kernels": (recorded, False),
+            "recorded, fused": (recorded, True)}
+cases = {"block 1e4": block_scenario(10_000, "float32"), "ice_column": ice_scenario("float32")}
+models = {name: build_model(cfg, "cpu") for name, cfg in cases.items()}
+times = {}
+for _ in range(args.rounds):
+    for case, cfg in cases.items():
+        for variant, (how, fused) in VARIANTS.items():
+            launches.RecordedLaunches.launch = how
+            with Solver(models[case], cfg.numerics, fused=fused) as solver:
+                state = solver.new_state()
+                _precompress(models[case], state)
+                for _ in range(20):
+                    solver.step(state, cfg.time.dt_s)
+                t0 = time.perf_counter()
+                for _ in range(args.steps):
+                    solver.step(state, cfg.time.dt_s)
+                times.setdefault((case, variant), []).append((time.perf_counter() - t0) / args.steps * 1e3)
+print("| case | " + " | ".join(VARIANTS) + " |")
+print("|---|" + "---|" * len(VARIANTS))
+for case in cases:
+    cells = []
+    for variant in VARIANTS:
+        t = times[(case, variant)]
+        cells.append(", ".join(f"{x:.2f}" for x in t) + f"; **{min(t):.2f}**")
+    print(f"| {case} ms/step (rounds; min) | " + " | ".join(cells) + " |")
