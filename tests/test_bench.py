@@ -44,6 +44,27 @@ def test_bytes_moved_per_step_follow_the_layout(device):
     lanes = Solver(brittle).plan.lanes
     assert not brittle.plastic and bytes_per_step(brittle, lanes) == brittle.n_bonds * 5 + brittle.n_points * (
         (18 + 6 * lanes) * 4 + 4)  # a 1 B flag per bond, no stretch
+    stencil = build_model(block_scenario(1000, "float32", layout="stencil"), device)
+    lanes = Solver(stencil).plan.lanes
+    # no partner streamed: the stencil's tables are a few kB that stay in cache
+    assert bytes_per_step(stencil, lanes) == stencil.n_bonds * 4 + stencil.n_points * ((18 + 6 * lanes) * 4 + 4)
+
+
+def test_the_largest_block_is_bound_by_memory_or_by_32_bit_slots(monkeypatch):
+    """The capacity sweep's largest cube: the side whose estimate (warp_pd/memory.py) is within
+    90% of the free memory, and whose slots n x 122 stay within 2^31 - 1."""
+    import warp_pd.bench as bench
+    import warp_pd.memory as memory
+
+    monkeypatch.setattr(memory, "free_bytes", lambda device: 2e9)
+    side, bound = bench.largest_block("float32", "explicit", "cpu")
+    fits = lambda n, layout: memory.estimate_bytes(block_scenario(n**3, "float32", layout=layout), layout) <= 1.8e9
+    assert bound == "memory" and fits(side, "explicit") and not fits(side + 1, "explicit")
+    side_s, _ = bench.largest_block("float32", "stencil", "cpu")
+    assert side_s > side and fits(side_s, "stencil") and not fits(side_s + 1, "stencil")
+    monkeypatch.setattr(memory, "free_bytes", lambda device: 80e9)
+    side, bound = bench.largest_block("float32", "stencil", "cpu")
+    assert bound == "32-bit bond slots" and side**3 * 122 <= 2**31 - 1 < (side + 1) ** 3 * 122
 
 
 def test_automatic_bond_lanes(device):

@@ -152,17 +152,55 @@ def _bench_model(case: str, config: Scenario, device: str, model: Model, solver:
     return rec
 
 
+def largest_block(precision: str, layout: str, device: str) -> tuple[int, str]:
+    """(side, what binds it): the largest cube of the bench's blocks that the device holds in
+    `layout`, by the memory estimate (warp_pd/memory.py) and the 32-bit slot indexing."""
+    from .kernels.neighbors import MAX_BOND_SLOTS
+    from .memory import SHARE_OF_FREE, estimate_bytes, family_size, free_bytes
+
+    free = free_bytes(device)
+    usable = SHARE_OF_FREE * free if free is not None else math.inf
+    slots = MAX_BOND_SLOTS // family_size(3.0)
+    side_slots = int(round(slots ** (1 / 3))) + 1
+    while side_slots**3 > slots:
+        side_slots -= 1
+    lo, hi = 3, side_slots
+    if estimate_bytes(block_scenario(hi**3, precision, layout=layout), layout) <= usable:
+        return hi, "32-bit bond slots"
+    while hi - lo > 1:  # estimate(lo) fits, estimate(hi) does not
+        mid = (lo + hi) // 2
+        if estimate_bytes(block_scenario(mid**3, precision, layout=layout), layout) <= usable:
+            lo = mid
+        else:
+            hi = mid
+    return lo, "memory"
+
+
+def capacity_sizes(precision: str, layout: str, device: str) -> list[int]:
+    """A size sweep in decades from 1e4 points up to the largest block the device holds."""
+    side, _ = largest_block(precision, layout, device)
+    sizes = [10**k for k in range(4, 12) if 10**k < side**3]
+    return sizes + [side**3]
+
+
 def default_sizes(device: str) -> list[int]:
     return [10_000, 100_000, 1_000_000, 10_000_000] if wp.get_device(device).is_cuda else [10_000, 100_000]
 
 
 def run_bench(device: str, sizes: list[int], precisions: list[str], ice: bool = True, numpy_max: int = 100_000,
               lammps_max: int = 0, min_time_s: float = 1.0, bandwidth: float | None = None, say=print,
-              lanes: tuple[int, ...] = (0,), layouts: tuple[str, ...] = ("auto",)) -> list[dict]:
+              lanes: tuple[int, ...] = (0,), layouts: tuple[str, ...] = ("auto",),
+              to_capacity: bool = False) -> list[dict]:
     """Every case at each precision, bond-lane count (0: the automatic choice) and bond layout;
-    the baselines once per case, beside its first timing."""
+    the baselines once per case, beside its first timing. `to_capacity`: the sizes are decades
+    up to the largest block the device holds in each layout ('auto': the stencil's)."""
     records = []
     for precision, lane, layout in ((p, n, y) for p in precisions for n in lanes for y in layouts):
+        if to_capacity:
+            held = "stencil" if layout == "auto" else layout
+            side, bound = largest_block(precision, held, device)
+            say(f"# largest {precision} block in the {held} layout: {side}^3 = {side**3:,} points, bound by {bound}")
+            sizes = capacity_sizes(precision, held, device)
         cases = [(f"block-{n:.0e}", block_scenario(n, precision, lane, layout)) for n in sizes]
         if ice:
             cases.append(("ice_column", ice_scenario(precision, lane, layout)))

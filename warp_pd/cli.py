@@ -277,6 +277,8 @@ def bench(
                                               "0 for the automatic choice; several to compare"),
     layout: List[str] = typer.Option(["auto"], help="bond layout (numerics.bond_layout): auto, stencil or "
                                                     "explicit; several to compare"),
+    to_capacity: bool = typer.Option(False, help="sizes in decades up to the largest block the device holds "
+                                                 "(in place of --sizes)"),
 ):
     """Time the step: bond updates per second, memory, bandwidth, against numpy and LAMMPS."""
     import json as _json
@@ -301,7 +303,7 @@ def bench(
         typer.echo(HEADER)
         records = run_bench(dev, list(sizes) or default_sizes(dev), list(precision), ice, numpy_max, lammps_max,
                             min_time, peak_bandwidth * 1e9 if peak_bandwidth else None, say=typer.echo,
-                            lanes=tuple(lanes), layouts=tuple(layout))
+                            lanes=tuple(lanes), layouts=tuple(layout), to_capacity=to_capacity)
     except WarpPdError as err:
         _fail(err)
     if json_ is not None:
