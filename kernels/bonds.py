@@ -3,7 +3,10 @@ tension/compression failure (Eq 8, sec 3.1) and per-point damage counters (Eq 9)
 
 Layout: point i owns its directed bonds in slots k = 0..bond_count[i)-1, at
 k * slot_stride + i * point_stride: bond-major on CUDA, so consecutive threads read
-consecutive words, point-major on the CPU (kernels/neighbors.py). Both directions of a
+consecutive words, point-major on the CPU (kernels/neighbors.py). The partner of a slot and
+its x0 are loaded (explicit layout) or, with `stencil`, computed from the lattice index and the
+stencil's tables (warp_pd/stencil.py, kernels/stencil.py): the same slots, the same values, the
+same arithmetic after. Both directions of a
 bond are stored; each is evaluated from the same positions with the same arithmetic, so they
 break and yield together and the sum over a point's own bonds obeys Newton's third law
 without atomics. A broken bond is marked by a 1-byte flag, or, where the material also yields,
