@@ -8,6 +8,8 @@ integer atomics (Eq 16): each point's -rho V d n in fixed point (kernels/fixed_p
 that the sum comes out the same whatever the order of the threads. A point of a boundary set
 moves only in the components its set leaves free (a fixed point not at all), and only that
 part of the shift counts towards the force.
+
+The relocation is per point: kernels/integrate.py runs it in the integrator's kernel, or alone.
 """
 
 import functools
@@ -15,8 +17,7 @@ import functools
 import warp as wp
 
 from .fixed_point import push_quanta
-from .launch import launch
-from .types import ModelArrays, StateArrays, vec3_of
+from .types import vec3_of
 
 
 @functools.cache
@@ -76,41 +77,3 @@ def relocation_func(scalar, has_bc: bool):
             v[i] = v[i] + vec3(moved / dt)
 
     return relocate_point
-
-
-@functools.cache
-def relocation_kernel(scalar, has_bc: bool):
-    vec3 = vec3_of(scalar)
-    relocate_point = relocation_func(scalar, has_bc)
-
-    @wp.kernel(module="unique", enable_backward=False)
-    def relocate(
-        x0: wp.array(dtype=vec3),
-        u: wp.array(dtype=vec3),
-        v: wp.array(dtype=vec3),
-        bc_index: wp.array(dtype=wp.int32),
-        bc_mask: wp.array(dtype=vec3),
-        center: wp.array(dtype=wp.vec3d),
-        axis: wp.array(dtype=wp.vec3d),
-        radius: wp.array(dtype=wp.float64),
-        point_mass_kg: wp.float64,
-        dt: wp.float64,
-        inv_quantum: wp.float64,
-        push: wp.array(dtype=wp.int64),
-        contacts: wp.array(dtype=wp.int32),
-    ):
-        relocate_point(wp.tid(), x0, u, v, bc_index, bc_mask, center, axis, radius, point_mass_kg, dt, inv_quantum,
-                       push, contacts)
-
-    return relocate
-
-
-def relocate_into_cylinders(model: ModelArrays, state: StateArrays, dt_s: float) -> None:
-    """Move points out of every cylinder at its position for the new time level."""
-    cylinders = model.cylinders
-    if cylinders.count == 0:
-        return
-    launch(relocation_kernel(model.scalar, model.bc_index is not None), model.n_points,
-           [model.x0, state.u, state.v, model.bc_index, model.bc_mask, state.cylinder_center, cylinders.axis,
-            cylinders.radius, model.point_mass_kg, float(dt_s), 1.0 / model.push_quantum_kg_m],
-           [state.cylinder_push, state.contacts], model.device, state)

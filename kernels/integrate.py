@@ -57,8 +57,9 @@ def integration_func(scalar, has_bc: bool):
 
 
 @functools.cache
-def integrate_kernel(scalar, has_bc: bool, relocates: bool = False):
-    """The leapfrog update of each point; with `relocates`, then its relocation out of the cylinders."""
+def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool):
+    """Per point: the leapfrog update (`integrates`), then the relocation out of the cylinders
+    (`relocates`)."""
     vec3 = vec3_of(scalar)
     integrate_point = integration_func(scalar, has_bc)
     relocate_point = relocation_func(scalar, has_bc)
@@ -85,7 +86,8 @@ def integrate_kernel(scalar, has_bc: bool, relocates: bool = False):
         contacts: wp.array(dtype=wp.int32),
     ):
         i = wp.tid()
-        integrate_point(i, u, v, acc, bc_index, bc_velocity, bc_mask, lanes, dt, nonfinite)
+        if wp.static(integrates):
+            integrate_point(i, u, v, acc, bc_index, bc_velocity, bc_mask, lanes, dt, nonfinite)
         if wp.static(relocates):
             relocate_point(i, x0, u, v, bc_index, bc_mask, center, axis, radius, point_mass_kg, dt64, inv_quantum,
                            push, contacts)
@@ -93,13 +95,23 @@ def integrate_kernel(scalar, has_bc: bool, relocates: bool = False):
     return integrate
 
 
-def integrate(model: ModelArrays, state: StateArrays, lanes: int, dt_s: float, relocate: bool = False) -> None:
-    """v(n+1/2), u(n+1) from a(n), held in `lanes` partial sums per point; with `relocate` (and
-    cylinders) each point then relocated out of them, as kernels/contact.py does in a launch of its own."""
+def _update_points(model: ModelArrays, state: StateArrays, lanes: int, dt_s: float, integrates: bool,
+                   relocates: bool) -> None:
     c = model.cylinders
-    relocates = relocate and c.count > 0
-    launch(integrate_kernel(model.scalar, model.bc_index is not None, relocates), model.n_points,
+    launch(point_update_kernel(model.scalar, model.bc_index is not None, integrates, relocates), model.n_points,
            [state.u, state.v, state.acc, model.bc_index, model.bc_velocity, model.bc_mask, int(lanes), float(dt_s),
             model.x0, state.cylinder_center, c.axis, c.radius, model.point_mass_kg, float(dt_s),
             1.0 / model.push_quantum_kg_m],
            [state.nonfinite, state.cylinder_push, state.contacts], model.device, state)
+
+
+def integrate(model: ModelArrays, state: StateArrays, lanes: int, dt_s: float, relocate: bool = False) -> None:
+    """v(n+1/2), u(n+1) from a(n), held in `lanes` partial sums per point; with `relocate` (and
+    cylinders) each point then relocated out of them in the same kernel."""
+    _update_points(model, state, lanes, dt_s, True, relocate and model.cylinders.count > 0)
+
+
+def relocate_into_cylinders(model: ModelArrays, state: StateArrays, dt_s: float) -> None:
+    """Move points out of every cylinder at its position for the new time level (a launch of its own)."""
+    if model.cylinders.count:
+        _update_points(model, state, 1, dt_s, False, True)

@@ -50,7 +50,7 @@ def test_the_contact_sum_at_its_bound(device):
     sum a body can put on a cylinder, n m R, which the quantum q = n m R_max / 2^62 maps to
     just under 2^62 quanta (int64 holds 2^63). The decoded force must be the float64 sum
     F = -sum_k m d_k / dt^2 to within the rounding, n q / (2 dt^2), with no overflow."""
-    from warp_pd.kernels.contact import relocate_into_cylinders
+    from warp_pd.kernels.integrate import relocate_into_cylinders
 
     from .conftest import Sim, make_scenario
 

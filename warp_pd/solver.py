@@ -12,8 +12,7 @@ import warp as wp
 
 from .config import Numerics
 from .kernels.bonds import eval_bond_forces
-from .kernels.contact import relocate_into_cylinders
-from .kernels.integrate import integrate
+from .kernels.integrate import integrate, relocate_into_cylinders
 from .kernels.launch import LaunchPlan
 from .kernels.short_range import check_skin, eval_contact_forces, update_pair_list
 from .kernels.structure import RowLayout, advance
