@@ -52,3 +52,14 @@ def explicit_reverse(b: wp.int32, j: wp.int32, cell_j: wp.vec3i, number: wp.int3
                      slot_of: wp.array(dtype=wp.int16), opposite: wp.array(dtype=wp.int32)):
     """The slot of bond (j, i), stored per slot in the explicit layout."""
     return reverse[b]
+
+
+@wp.kernel(enable_backward=False)
+def fill_partners(dims: wp.vec3i, size: wp.int32, offsets: wp.array(dtype=wp.vec4i), class_rows: wp.array(dtype=wp.int16),
+                  class_step: wp.array(dtype=wp.int32), bond_count: wp.array(dtype=wp.int32), slot_stride: wp.int32,
+                  point_stride: wp.int32, partner: wp.array(dtype=wp.int32)):
+    """The explicit layout's partner of every slot, from the stencil (-1 past a point's count)."""
+    i = wp.tid()
+    row = cell_class(lattice_cell(i, dims), dims, class_step) * size
+    for k in range(bond_count[i]):
+        partner[k * slot_stride + i * point_stride] = i + offsets[wp.int32(class_rows[row + k])][3]

@@ -23,6 +23,7 @@ def test_stencil_partners_are_the_brute_force_bonds(shape, ratio):
     model = build_model(cfg, "cpu")
     assert model.bond_layout == "stencil"
     grid = stencil_partners(model.stencil)
+    assert np.array_equal(grid.ravel(), model.bond_partner.numpy())  # host and device make the same grid
     ref = brute_force_bonds(model.x0_host, model.horizon_m)
     for i, bonds in enumerate(ref):
         assert grid[i][grid[i] >= 0].tolist() == sorted(bonds)
@@ -104,7 +105,10 @@ def test_explicit_partners_made_from_the_stencil_match_the_search(device):
     explicit = build_model(make_scenario(body={"points": [8, 6, 5]}, numerics={"bond_layout": "explicit"}), device)
     stencil = build_model(make_scenario(body={"points": [8, 6, 5]}, numerics={"bond_layout": "stencil"}), device)
     assert stencil.explicit_partner is None  # nothing stored until asked
-    assert np.array_equal(stencil.bond_partner.numpy(), explicit.bond_partner.numpy())
+    with stencil.partners_for_a_while() as partner:
+        assert np.array_equal(partner.numpy(), explicit.bond_partner.numpy())
+    assert stencil.explicit_partner is None  # given back
+    assert np.array_equal(stencil.bond_partner.numpy(), explicit.bond_partner.numpy())  # kept once asked for
     assert stencil.strides == explicit.strides
 
 
@@ -134,3 +138,16 @@ def test_auto_takes_the_stencil_where_only_it_fits(monkeypatch):
     monkeypatch.setattr(memory, "free_bytes", lambda device: stencil)
     with pytest.raises(WarpPdError, match="need about"):
         build_model(cfg, "cpu")
+
+
+def test_the_stability_estimate_is_the_same_and_keeps_no_partners():
+    # The Lanczos estimate walks the partners: the same bonds give the same sharp limit, and the
+    # stencil model gives back the partner array it borrowed for it.
+    from warp_pd.stability import stable_steps
+
+    steps = {}
+    for layout in ("explicit", "stencil"):
+        model = build_model(make_scenario(body={"points": [9, 6, 4]}, numerics={"bond_layout": layout}), "cpu")
+        steps[layout] = stable_steps(model, 40)
+        assert (model.explicit_partner is None) == (layout == "stencil")
+    assert steps["explicit"].sharp_s == steps["stencil"].sharp_s and steps["explicit"].eq20_s == steps["stencil"].eq20_s

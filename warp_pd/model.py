@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -19,7 +20,8 @@ from .kernels.fixed_point import MAX_POINTS, push_quantum_kg_m
 from .kernels.neighbors import build_bond_list, check_slot_count, slot_strides
 from .kernels.types import SCALARS, vec3_of
 from .memory import choose_layout
-from .stencil import Stencil, build_stencil, stencil_partners
+from .kernels.stencil import fill_partners
+from .stencil import Stencil, build_stencil
 from .surface import bond_factors
 
 # Bonds join points with |xi| <= delta (1 + BOND_TOLERANCE): lattice distances that equal the
@@ -132,13 +134,27 @@ class Model:
     @property
     def bond_partner(self) -> wp.array:
         """The partner of every slot, stored: the explicit layout's own array, or in the stencil
-        layout one made from the tables the first time something asks (the energy series, the
-        contact pair list, the host's walks over bonds); the bond forces never need it."""
+        layout one made on the device from the tables the first time something asks (the energy
+        series, the contact pair list); the bond forces never need it."""
         if self.explicit_partner is None:
-            grid = stencil_partners(self.stencil)
-            self.explicit_partner = wp.array(grid_as_slots(grid.T, self.bond_major), dtype=wp.int32,
-                                             device=self.device)
+            st = self.stencil
+            partner = wp.full(max(self.max_bonds * self.n_points, 1), -1, dtype=wp.int32, device=self.device)
+            wp.launch(fill_partners, dim=self.n_points,
+                      inputs=[*st.inputs[:2], st.offsets, st.class_rows, st.class_step, self.bond_count, *self.strides],
+                      outputs=[partner], device=self.device)
+            self.explicit_partner = partner
         return self.explicit_partner
+
+    @contextmanager
+    def partners_for_a_while(self):
+        """The stored partners for a one-off pass (the stability estimate, the surface factors),
+        given back afterwards in the stencil layout, so that its 4 B per bond are not kept."""
+        kept = self.explicit_partner is not None
+        try:
+            yield self.bond_partner
+        finally:
+            if not kept:
+                self.explicit_partner = None
 
     @property
     def layout_inputs(self) -> list:
@@ -331,4 +347,6 @@ def build_model(config: Scenario, device: str, timings: dict | None = None) -> M
         probe_direction=wp.array(probe_dir, dtype=wp.vec3d, device=device),
     )
     # The factors are computed on the device from the bonds just built.
-    return replace(model, bond_factor=bond_factors(body.surface_correction, model, BOND_TOLERANCE))
+    with model.partners_for_a_while():
+        factors = bond_factors(body.surface_correction, model, BOND_TOLERANCE)
+    return replace(model, bond_factor=factors)
