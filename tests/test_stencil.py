@@ -123,17 +123,18 @@ def test_stencil_tables_are_small():
 
 def test_auto_takes_the_stencil_where_only_it_fits(monkeypatch):
     """The estimate (warp_pd/memory.py): per bond slot 8 B of partner index and search scratch
-    in the explicit layout and none in the stencil, 4 B of plastic stretch in both, 300 B per
-    point. With free memory between the two, 'auto' builds the stencil; below both, refused."""
+    in the explicit layout and 4 B of borrowed partners in the stencil, 4 B of plastic stretch
+    in both, 300 B per point. With free memory between the two, 'auto' builds the stencil;
+    below both, refused."""
     import warp_pd.memory as memory
     from warp_pd.errors import WarpPdError
 
     cfg = make_scenario(body={"points": [10, 8, 6]})
     explicit, stencil = memory.estimate_bytes(cfg, "explicit"), memory.estimate_bytes(cfg, "stencil")
-    assert explicit - stencil == 480 * 122 * 8  # 122 bonds an interior point at m = 3
-    monkeypatch.setattr(memory, "free_bytes", lambda device: explicit)  # 90% of it is usable
+    assert explicit - stencil == 480 * 122 * 4  # 122 bonds an interior point at m = 3
+    monkeypatch.setattr(memory, "free_bytes", lambda device: 0.5 * (explicit + stencil) / 0.9)
     assert build_model(cfg, "cpu").bond_layout == "stencil"
-    monkeypatch.setattr(memory, "free_bytes", lambda device: 1.2 * explicit)
+    monkeypatch.setattr(memory, "free_bytes", lambda device: explicit / 0.9)
     assert build_model(cfg, "cpu").bond_layout == "explicit"
     monkeypatch.setattr(memory, "free_bytes", lambda device: stencil)
     with pytest.raises(WarpPdError, match="need about"):

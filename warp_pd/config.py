@@ -300,7 +300,7 @@ class Numerics:
         choices=("auto", "pairs", "directed"))
     bond_layout: str = spec(
         "'stencil': a point's partners and their reference positions from the lattice index (no stored "
-        "partner: 4 B less per bond, 8 B less at build); 'explicit': stored per bond; 'auto': explicit where "
+        "partner: 4 B less per bond); 'explicit': stored per bond; 'auto': explicit where "
         "it fits the device, else stencil", "auto",
         choices=("auto", "stencil", "explicit"))
     bond_lanes: int = spec(
