@@ -63,9 +63,6 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         class_rows: wp.array(dtype=wp.int16),
         class_step: wp.array(dtype=wp.int32),
         coords: wp.array(dtype=vec3),
-        class_first_upper: wp.array(dtype=wp.int32),  # the stencil's pair tables, unread here
-        slot_of: wp.array(dtype=wp.int16),
-        opposite: wp.array(dtype=wp.int32),
         alive: wp.array(dtype=wp.uint8),
         plastic_stretch: wp.array(dtype=scalar),
         unbreakable: wp.array(dtype=wp.uint8),
@@ -211,10 +208,9 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -
     kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
                                m.unbreakable is not None, capped=m.broken_bonds_push,
                                corrected=m.bond_factor is not None, stencil=m.stencil is not None)
-    partner = m.explicit_partner if m.stencil is None else m.bond_count  # unread with the stencil
-    inputs = [m.x0, state.u, partner, *m.strides, m.bond_count, *m.layout_inputs, state.bond_alive, state.plastic_stretch,
-              m.unbreakable, m.bond_factor, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield,
-              m.s_cap]
+    inputs = [m.x0, state.u, m.partner_input, *m.strides, m.bond_count, *m.layout_inputs, state.bond_alive,
+              state.plastic_stretch, m.unbreakable, m.bond_factor, m.c0, m.inv_delta2, m.volume_m3,
+              1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield, m.s_cap]
     outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]
     bounds = plan.partition_bounds
 
@@ -225,22 +221,28 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -
     launch_together(plan.pool, launch_range, range(len(bounds) - 1))
 
 
-def eval_pair_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -> None:
-    """The same as the directed kernel, each bond evaluated once (kernels/pairs.py): the bands
-    of each phase run on the CPU threads at once, the phases one after the other."""
+def pair_force_launch(model: ModelArrays, state: StateArrays, plan: LaunchPlan):
+    """(kernel, inputs, outputs) of the pair kernel; each band's launch adds its point order and
+    the band size to the inputs."""
     m, pairs = model, plan.pair_plan
     kernel = pair_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
                                m.unbreakable is not None, m.broken_bonds_push, m.bond_factor is not None,
                                stencil=m.stencil is not None)
+    inputs = [m.x0, state.u, m.partner_input, m.strides[1], m.bond_count, pairs.reverse, pairs.first_upper,
+              *m.layout_inputs, *m.pair_layout_inputs, state.bond_alive, state.plastic_stretch, m.unbreakable,
+              m.bond_factor, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield, m.s_cap]
+    return kernel, inputs, [state.acc, state.broken_count, state.broken_total, state.damage_sum]
+
+
+def eval_pair_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -> None:
+    """The same as the directed kernel, each bond evaluated once (kernels/pairs.py): the bands
+    of each phase run on the CPU threads at once, the phases one after the other."""
+    kernel, inputs, outputs = pair_force_launch(model, state, plan)
+    band_size = plan.pair_plan.band_size
     state.acc.zero_()  # both ends of a bond add into it
-    partner = m.explicit_partner if m.stencil is None else m.bond_count  # unread with the stencil
-    inputs = [m.x0, state.u, partner, m.strides[1], m.bond_count, pairs.reverse, pairs.first_upper,
-              *m.layout_inputs, state.bond_alive, state.plastic_stretch, m.unbreakable, m.bond_factor, m.c0,
-              m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield, m.s_cap]
-    outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]
 
     def launch_band(order):
-        launch(kernel, order.shape[0], inputs + [order, pairs.band_size], outputs, m.device, state)
+        launch(kernel, order.shape[0], inputs + [order, band_size], outputs, model.device, state)
 
-    for launches in pairs.phases:
+    for launches in plan.pair_plan.phases:
         launch_together(plan.pool, launch_band, launches)

@@ -10,7 +10,7 @@ import warp as wp
 
 from warp_pd.kernels.bonds import eval_bond_forces
 from warp_pd.model import BOND_TOLERANCE, build_model
-from warp_pd.stencil import build_stencil, stencil_partners
+from warp_pd.stencil import build_stencil
 from .conftest import Sim, make_scenario
 from .test_neighbors import brute_force_bonds
 
@@ -22,8 +22,7 @@ def test_stencil_partners_are_the_brute_force_bonds(shape, ratio):
     cfg = make_scenario(body={"points": list(shape), "horizon_ratio": ratio}, numerics={"bond_layout": "stencil"})
     model = build_model(cfg, "cpu")
     assert model.bond_layout == "stencil"
-    grid = stencil_partners(model.stencil)
-    assert np.array_equal(grid.ravel(), model.bond_partner.numpy())  # host and device make the same grid
+    grid = model.bond_partner.numpy().reshape(model.n_points, model.max_bonds)  # made on the device; point-major
     ref = brute_force_bonds(model.x0_host, model.horizon_m)
     for i, bonds in enumerate(ref):
         assert grid[i][grid[i] >= 0].tolist() == sorted(bonds)
@@ -36,7 +35,7 @@ def test_stencil_reverse_tables_point_back():
     cfg = make_scenario(body={"points": [9, 7, 3]}, numerics={"bond_layout": "stencil"})
     model = build_model(cfg, "cpu")
     st = model.stencil
-    grid = stencil_partners(st)
+    grid = model.bond_partner.numpy().reshape(model.n_points, model.max_bonds)
     S = st.size
     slot_of = st.slot_of.numpy().reshape(-1, S)
     opposite = st.opposite.numpy()
@@ -114,9 +113,8 @@ def test_explicit_partners_made_from_the_stencil_match_the_search(device):
 
 def test_stencil_tables_are_small():
     # A 90 x 90 x 3 sheet with a 3 dx horizon: the tables are kilobytes, shared by all points.
-    st = build_stencil((90, 90, 3), (0.0, 0.0, 0.0), 0.1, 0.3 * (1 + BOND_TOLERANCE), wp.float32, "cpu")
-    table_bytes = sum(getattr(st, name).capacity for name in ("offsets", "class_rows", "class_step", "slot_of",
-                                                              "opposite", "coords", "class_first_upper"))
+    st = build_stencil((90, 90, 3), (0.0, 0.0, 0.0), 0.1, 3.0, BOND_TOLERANCE, wp.float32, "cpu")
+    table_bytes = sum(a.capacity for a in st.inputs + st.pair_inputs if isinstance(a, wp.array))
     assert st.size == 120  # |d| <= 3 without d = (0, 0, +-3), which no 3-layer sheet holds
     assert table_bytes < 100_000
 

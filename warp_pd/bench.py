@@ -81,7 +81,8 @@ def stored_bytes(model: Model, state: State) -> tuple[float, float]:
         if a is not None:
             total += a.capacity
     if model.stencil is not None:
-        total += sum(a.capacity for a in model.stencil.inputs if isinstance(a, wp.array))
+        tables = model.stencil.inputs + model.stencil.pair_inputs
+        total += sum(a.capacity for a in tables if isinstance(a, wp.array))
     return bond / max(model.n_bonds, 1), total / max(model.n_bonds, 1)
 
 

@@ -124,7 +124,7 @@ class Model:
     probe_names: list[str]
     probe_index: wp.array  # int32 per probe: the watched point
     probe_direction: wp.array  # vec3d per probe: unit direction of the recorded displacement
-    _placeholders: list | None = None
+    _unread: list | None = None  # placeholder arguments (_placeholders)
 
     @property
     def bond_layout(self) -> str:
@@ -139,8 +139,7 @@ class Model:
         if self.explicit_partner is None:
             st = self.stencil
             partner = wp.full(max(self.max_bonds * self.n_points, 1), -1, dtype=wp.int32, device=self.device)
-            wp.launch(fill_partners, dim=self.n_points,
-                      inputs=[*st.inputs[:2], st.offsets, st.class_rows, st.class_step, self.bond_count, *self.strides],
+            wp.launch(fill_partners, dim=self.n_points, inputs=[*st.inputs[:5], self.bond_count, *self.strides],
                       outputs=[partner], device=self.device)
             self.explicit_partner = partner
         return self.explicit_partner
@@ -157,17 +156,32 @@ class Model:
                 self.explicit_partner = None
 
     @property
+    def partner_input(self) -> wp.array:
+        """The stored partners as the bond kernels take them; a placeholder with the stencil,
+        whose kernels do not read them (and must not make them)."""
+        return self.explicit_partner if self.stencil is None else self._placeholders()[0]
+
+    @property
     def layout_inputs(self) -> list:
         """The stencil tables as the bond kernels take them; placeholders in the explicit layout."""
-        if self.stencil is not None:
-            return self.stencil.inputs
-        if self._placeholders is None:
+        return self.stencil.inputs if self.stencil is not None else self._placeholders()[1:7]
+
+    @property
+    def pair_layout_inputs(self) -> list:
+        """The stencil's further tables for the pair kernel; placeholders in the explicit layout."""
+        return self.stencil.pair_inputs if self.stencil is not None else self._placeholders()[7:]
+
+    def _placeholders(self) -> list:
+        """One-entry arrays of each table's type, for the arguments a layout does not read."""
+        if self._unread is None:
             d = self.device
-            self._placeholders = [wp.vec3i(1, 1, 1), 0, wp.zeros(1, dtype=wp.vec4i, device=d),
-                                  wp.zeros(1, dtype=wp.int16, device=d), wp.zeros(1, dtype=wp.int32, device=d),
-                                  wp.zeros(1, dtype=self.vec3, device=d), wp.zeros(1, dtype=wp.int32, device=d),
-                                  wp.zeros(1, dtype=wp.int16, device=d), wp.zeros(1, dtype=wp.int32, device=d)]
-        return self._placeholders
+
+            def one(dtype):
+                return wp.zeros(1, dtype=dtype, device=d)
+
+            self._unread = [one(wp.int32), wp.vec3i(1, 1, 1), 0, one(wp.vec4i), one(wp.int16), one(wp.int32),
+                            one(self.vec3), one(wp.int32), one(wp.int16), one(wp.int32)]
+        return self._unread
 
     @property
     def broken_in_stretch(self) -> bool:
@@ -288,7 +302,7 @@ def build_model(config: Scenario, device: str, timings: dict | None = None) -> M
     stencil, partner = None, None
     try:
         if layout == "stencil":
-            stencil = build_stencil(body.shape, body.origin_m, dx, delta * (1.0 + BOND_TOLERANCE), scalar, device)
+            stencil = build_stencil(body.shape, body.origin_m, dx, body.horizon_ratio, BOND_TOLERANCE, scalar, device)
             counts = stencil.class_count_host[stencil.point_class_host]
             max_bonds = int(counts.max())
             slot_stride, point_stride = slot_strides(n, max_bonds, device)

@@ -17,7 +17,6 @@ xi = x0_j - x0_i is the explicit kernel's to the last bit.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +24,7 @@ import warp as wp
 
 from .geometry import lattice_axes_order
 from .kernels.types import vec3_of
+from .surface import bulk_offsets
 
 
 @dataclass
@@ -51,10 +51,14 @@ class Stencil:
 
     @property
     def inputs(self) -> list:
-        """The tables in the order the stencil kernels take them."""
+        """The tables in the order the bond kernels take them."""
         n0, n1, n2 = self.dims
-        return [wp.vec3i(n0, n1, n2), self.size, self.offsets, self.class_rows, self.class_step, self.coords,
-                self.class_first_upper, self.slot_of, self.opposite]
+        return [wp.vec3i(n0, n1, n2), self.size, self.offsets, self.class_rows, self.class_step, self.coords]
+
+    @property
+    def pair_inputs(self) -> list:
+        """The further tables the pair kernel takes: where a bond's other end keeps it."""
+        return [self.class_first_upper, self.slot_of, self.opposite]
 
 
 def _axis_classes(n: int, reach: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -66,16 +70,15 @@ def _axis_classes(n: int, reach: int) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return cls.astype(np.int64), keys // (reach + 1), keys % (reach + 1)
 
 
-def build_stencil(shape, origin_m, dx_m: float, delta_m: float, scalar, device) -> Stencil:
-    """The stencil of a cell-centred box lattice (warp_pd.geometry.lattice_points) with bonds of
-    length <= delta_m (already including the bond tolerance) [m]."""
+def build_stencil(shape, origin_m, dx_m: float, horizon_ratio: float, tolerance: float, scalar, device) -> Stencil:
+    """The stencil of a cell-centred box lattice (warp_pd.geometry.lattice_points) whose bonds
+    join points within horizon_ratio (1 + tolerance) spacings: the bulk family
+    (warp_pd.surface.bulk_offsets) less the offsets no point of so thin a box can have."""
     order = lattice_axes_order(shape)
     dims = tuple(int(shape[a]) for a in order)
-    reach = [min(int(math.floor(delta_m / dx_m + 1e-9)), n - 1) for n in dims]
-    axes = [np.arange(-r, r + 1) for r in reach]
-    d = np.array(np.meshgrid(*axes, indexing="ij")).reshape(3, -1).T
-    keep = (np.sqrt((d.astype(np.float64) ** 2).sum(axis=1)) * dx_m <= delta_m) & d.any(axis=1)
-    d = d[keep]
+    d = np.rint(bulk_offsets(horizon_ratio, tolerance)).astype(np.int64).reshape(-1, 3)
+    d = d[(np.abs(d) < np.asarray(dims)).all(axis=1)]
+    reach = [int(np.abs(d[:, p]).max(initial=0)) for p in range(3)]
     n0, n1, _ = dims
     lin = d[:, 0] + n0 * d[:, 1] + n0 * n1 * d[:, 2]
     by_lin = np.lexsort((d[:, 0], d[:, 1], d[:, 2], lin))  # ties cannot both be valid at one point
@@ -126,14 +129,3 @@ def build_stencil(shape, origin_m, dx_m: float, delta_m: float, scalar, device) 
         class_first_upper=arr(first_upper, wp.int32), slot_of=arr(slot_of.ravel(), wp.int16),
         opposite=arr(opposite, wp.int32), coords=arr(coords.astype(np_scalar), vec3_of(scalar)))
 
-
-def stencil_partners(st: Stencil) -> np.ndarray:
-    """The explicit layout's partner grid (n, max_bonds), -1 past a point's count, from the
-    stencil: for tests and for the host code that walks partners."""
-    cls = st.point_class_host
-    rows = st.class_rows_host[cls]  # (n, S)
-    width = int(st.class_count_host.max()) if len(st.class_count_host) else 0
-    rows = rows[:, :width]
-    lin = np.append(st.offsets_host[:, 3], 0)  # index -1 -> offset 0, masked below
-    partner = np.arange(len(cls))[:, None] + lin[rows]
-    return np.where(rows >= 0, partner, -1).astype(np.int32)
