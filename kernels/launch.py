@@ -47,10 +47,14 @@ def launch_together(pool: ThreadPoolExecutor | None, launch, items) -> None:
         future.result()
 
 
+_VALUES = (int, float, bool)  # argument types keyed by value; arrays by identity, the rest by str()
+
+
 class RecordedLaunches:
     """CPU launches recorded once and replayed. Packing the arguments of a launch costs Python
-    about 67 us for the bond kernels' 35 arguments, replaying a recorded one 12 us (2-core CPU,
-    2026-12-17), and a small body's step makes 6 to 10 launches. An entry is keyed by the
+    about 69 us for the pair kernel's 34 arguments, finding and replaying its recording 23 us
+    (2-core CPU, 2026-12-17, benchmarks/step_launches.py), and a small body's step makes 6 to
+    10 launches. An entry is keyed by the
     kernel, the size and every argument (arrays by identity); it keeps its arrays alive, so an
     identity in a key is never reused by another array while the entry exists."""
 
@@ -62,7 +66,8 @@ class RecordedLaunches:
 
     def launch(self, kernel, dim: int, inputs: list, outputs: list, device: str) -> None:
         args = [*inputs, *outputs]
-        key = (kernel, dim, *(("a", id(a)) if isinstance(a, wp.array) else ("v", str(a)) for a in args))
+        # A kernel takes an array or a value at each position, so ids and values cannot collide.
+        key = (kernel, dim, *(a if type(a) in _VALUES else id(a) if isinstance(a, wp.array) else str(a) for a in args))
         with self.lock:  # recording is not safe from two threads at once
             entry = self.entries.get(key)
             if entry is None:
@@ -80,7 +85,4 @@ def launch(kernel, dim: int, inputs: list, outputs: list, device: str, state) ->
     if device != "cpu":
         wp.launch(kernel, dim=dim, inputs=inputs, outputs=outputs, device=device)
         return
-    recorded = state.__dict__.get("_recorded_launches")
-    if recorded is None:
-        recorded = state.__dict__.setdefault("_recorded_launches", RecordedLaunches())
-    recorded.launch(kernel, dim, inputs, outputs, device)
+    state.recorded_launches.launch(kernel, dim, inputs, outputs, device)

@@ -107,3 +107,4 @@ class StateArrays(Protocol):
     contacts: wp.array
     history: wp.array
     pairs: object | None  # kernels.short_range.PairList
+    recorded_launches: object  # kernels.launch.RecordedLaunches: the CPU step's launches, replayed

@@ -14,7 +14,8 @@ def scale_add(x: wp.array(dtype=float), a: float, y: wp.array(dtype=float)):
 
 
 class Holder:
-    pass
+    def __init__(self):
+        self.recorded_launches = RecordedLaunches()
 
 
 def test_replayed_launches_act_like_fresh_ones():
@@ -31,7 +32,7 @@ def test_replayed_launches_act_like_fresh_ones():
     z = wp.zeros(4, dtype=float, device="cpu")
     launch(scale_add, 4, [x, 1.0], [z], "cpu", state)  # another array: another entry
     assert np.array_equal(y.numpy(), 6.0 * np.arange(4) + 2.5) and np.array_equal(z.numpy(), np.ones(4))
-    assert len(state._recorded_launches.entries) == 3
+    assert len(state.recorded_launches.entries) == 3
 
 
 def test_entries_beyond_the_limit_are_dropped():

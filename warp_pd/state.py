@@ -7,12 +7,12 @@ are not allocated.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 import warp as wp
 
-from .kernels.launch import LaunchPlan
+from .kernels.launch import LaunchPlan, RecordedLaunches
 from .kernels.short_range import PairList, new_pair_list
 from .kernels.fixed_point import DAMAGE_ONE
 from .kernels.types import BROKEN_BELOW
@@ -41,6 +41,9 @@ class State:
     # Contact candidates of the short-range contact (None when off): derived from u, so neither
     # checkpointed nor cloned; any step after `assign` rebuilds it.
     pairs: PairList | None = None
+    # The CPU launches of this state's steps, recorded once and replayed (kernels/launch.py):
+    # each state, a clone included, records its own, since they point at its arrays.
+    recorded_launches: RecordedLaunches = field(default_factory=RecordedLaunches, repr=False, compare=False)
 
     def arrays(self) -> dict[str, wp.array]:
         return {f.name: getattr(self, f.name) for f in fields(self)
@@ -79,7 +82,8 @@ class State:
 
     def clone(self) -> "State":
         copies = {name: wp.clone(a) for name, a in self.arrays().items()}
-        return State(**{f.name: copies.get(f.name) for f in fields(self) if f.name != "pairs"}, pairs=self.pairs)
+        own = [f.name for f in fields(self) if f.name not in ("pairs", "recorded_launches")]  # a clone records its own
+        return State(**{name: copies.get(name) for name in own}, pairs=self.pairs)
 
     def assign(self, other: "State") -> None:
         """Copy `other`'s values into this state's arrays (keeps the arrays, so graphs stay valid)."""
