@@ -72,3 +72,27 @@ def test_rewriting_replaces_a_file_killed_mid_flush(tmp_path):
     with h5py.File(path, "r") as f:
         assert f["time"].shape == (9,)
     assert unreadable  # the case this test is about did arise
+
+
+def test_a_reader_holding_the_file_open_does_not_stop_the_writer(tmp_path):
+    """A viewer or a script watching results.h5 (with or without SWMR) may hold it open across
+    a flush; the flush still lands and the reader's next look sees every row."""
+    from warp_pd.io.hdf5_writer import SeriesWriter
+
+    path = tmp_path / "results.h5"
+    writer = SeriesWriter(path, {"time": ("s", "t")}, {})
+    writer.append({"time": np.arange(3.0)})
+    for swmr in (False, True):
+        reader = subprocess.Popen(
+            [sys.executable, "-c", f"import h5py, sys; f = h5py.File({str(path)!r}, 'r', swmr={swmr}); "
+             "print('open', flush=True); sys.stdin.read()"],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        try:
+            assert reader.stdout.readline().strip() == "open"
+            writer.append({"time": np.arange(3.0, 5.0)})
+            writer.set_attrs(seen_by_reader=str(swmr))
+        finally:
+            reader.communicate("")
+    with open_results(path) as f:
+        assert f["time"][:].tolist() == [0.0, 1.0, 2.0, 3.0, 4.0, 3.0, 4.0]
+        assert f.attrs["seen_by_reader"] == "True"

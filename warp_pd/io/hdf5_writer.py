@@ -10,7 +10,8 @@ stays consistent at every point of the write) and closes it again. Between flush
 is closed and clean, so a run killed then leaves a results.h5 that any HDF5 reader opens,
 holding every step up to the last flush. A kill during the few milliseconds of a flush leaves
 it flagged as open: `open_results` still reads it when the kill fell inside the SWMR write
-(else `h5clear -s`, or `warp-pd resume`, which rewrites it from the checkpoint).
+(else `h5clear -s`, or `warp-pd resume`, which rewrites it from the checkpoint). Readers may
+hold the file open meanwhile; with `swmr=True` they see the new rows as they land.
 """
 
 from __future__ import annotations
@@ -25,6 +26,10 @@ from .write_errors import reported_as
 
 
 LIBVER = ("v110", "v110")
+# The writer takes no HDF5 file lock: the run folder's own lock already keeps one writer per
+# file, and with HDF5's lock any reader holding results.h5 open at a flush (a viewer, a script
+# watching the run) would make that flush fail and stop the run.
+WRITER_OPEN = {"libver": LIBVER, "locking": False}
 INTEGER_SERIES = ("/broken_bonds", "/contacts")  # dataset names ending so hold counts
 
 
@@ -81,7 +86,7 @@ class SeriesWriter:
     def append(self, columns: dict[str, np.ndarray]) -> None:
         """Append equal-length columns keyed like the datasets."""
         with reported_as(self.path, sum(np.asarray(v).nbytes for v in columns.values())), \
-                h5py.File(self.path, "a", libver=LIBVER) as f:
+                h5py.File(self.path, "a", **WRITER_OPEN) as f:
             f.swmr_mode = True
             for name, values in columns.items():
                 ds = f[name]
@@ -91,6 +96,6 @@ class SeriesWriter:
             f.flush()
 
     def set_attrs(self, **attrs) -> None:
-        with reported_as(self.path), h5py.File(self.path, "a", libver=LIBVER) as f:
+        with reported_as(self.path), h5py.File(self.path, "a", **WRITER_OPEN) as f:
             for k, v in attrs.items():
                 f.attrs[k] = v
