@@ -13,6 +13,10 @@ SCALARS = {"float32": wp.float32, "float64": wp.float64}
 BROKEN_STRETCH = 1.0e30
 BROKEN_BELOW = 1.0e29  # a stored plastic stretch at or above this marks a broken bond
 
+# A point's mark in a no-failure zone: its bonds never break; held elastic, they never yield either.
+UNBROKEN = 1
+HELD_ELASTIC = 2
+
 
 def vec3_of(scalar):
     """The 3-vector type whose components are `scalar`."""
@@ -77,7 +81,7 @@ class ModelArrays(Protocol):
     sc: float
     s_yield: float
     s_cap: float
-    unbreakable: wp.array | None
+    unbreakable: wp.array | None  # uint8 per point: 0, UNBROKEN or HELD_ELASTIC
     bond_factor: wp.array | None  # per bond slot, the surface correction's factor on c; None when off
     bc_index: wp.array | None
     bc_velocity: wp.array | None

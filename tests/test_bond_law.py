@@ -10,9 +10,10 @@ from warp_pd.kernels.bonds import eval_bond_forces
 from .conftest import Sim, make_scenario
 
 
-def two_points(device, rule="total_stretch"):
+def two_points(device, rule="total_stretch", kernel="auto"):
     cfg = make_scenario(body={"points": [2, 1, 1], "spacing_m": 0.1, "horizon_ratio": 1.5},
-                        material={"compressive_failure": rule}, numerics={"precision": "float64"})
+                        material={"compressive_failure": rule},
+                        numerics={"precision": "float64", "bond_evaluation": kernel})
     sim = Sim(cfg, device)
     assert sim.model.n_bonds == 2
     return sim
@@ -88,3 +89,50 @@ def test_protected_point_keeps_its_bonds(device):
                                                                 device=device))
     assert bond_force(sim, 2 * model.s0) == pytest.approx(2 * model.s0, rel=1e-6)
     assert state.broken_total.numpy().sum() == 0
+
+
+@pytest.mark.parametrize("kernel", ["pairs", "directed"])
+def test_point_held_elastic_neither_yields_nor_breaks(device, kernel):
+    import dataclasses
+
+    import warp as wp
+
+    from warp_pd.kernels.types import HELD_ELASTIC, UNBROKEN
+
+    if kernel == "pairs" and device != "cpu":
+        pytest.skip("the pair kernel is CPU-only")
+    for mark, yields in ((UNBROKEN, True), (HELD_ELASTIC, False)):
+        sim = two_points(device, kernel=kernel)
+        model, state = sim.model, sim.state
+        sim.model = dataclasses.replace(model, unbreakable=wp.array(np.array([0, mark], dtype=np.uint8),
+                                                                    dtype=wp.uint8, device=device))
+        sy, sc = model.s_yield, model.sc
+        # f ~ s - s_p: held elastic, s_p stays 0 past the yield and past s_c; unbroken, it yields to -s_Y
+        assert bond_force(sim, -3 * sy) == pytest.approx(-sy if yields else -3 * sy, rel=1e-6)
+        assert bond_force(sim, 1.5 * sc) == pytest.approx(-sy if yields else 1.5 * sc, rel=1e-6)
+        assert (state.plastic_stretch.numpy() == 0).all() != yields
+        # then in tension past s_0: unbroken either way, with s_p = 1.5 s_c + s_Y left by the yield
+        assert bond_force(sim, 2 * model.s0) == pytest.approx(2 * model.s0 - ((1.5 * sc + sy) if yields else 0),
+                                                              rel=1e-6)
+        assert state.broken_total.numpy().sum() == 0
+
+
+def test_no_failure_zone_marks_points_by_kind(device):
+    """Points within no_failure_depth_m of a cylinder's surface get its zone's mark; where an
+    'unbroken' and an 'elastic' zone overlap, the stricter (elastic) one."""
+    from warp_pd.kernels.types import HELD_ELASTIC, UNBROKEN
+    from warp_pd.model import build_model
+
+    pin = {"diameter_m": 0.1, "center_m": [0.25, 0.2, 0.45], "axis": [0.0, 1.0, 0.0], "no_failure_depth_m": 0.13}
+    cfg = make_scenario(cylinders={"pin": {**pin, "no_failure_zone": "elastic"},
+                                   "near": {**pin, "center_m": [0.35, 0.2, 0.45]}})
+    model = build_model(cfg, device)
+    mark = model.unbreakable.numpy()
+    x = model.x0.numpy()
+    # distance to each surface [m]; no lattice point lies within 0.01 m of a zone's edge
+    d_pin = np.hypot(x[:, 0] - 0.25, x[:, 2] - 0.45) - 0.05
+    d_near = np.hypot(x[:, 0] - 0.35, x[:, 2] - 0.45) - 0.05
+    assert (mark[d_pin <= 0.13] == HELD_ELASTIC).all()
+    assert (mark[(d_near <= 0.13) & (d_pin > 0.13)] == UNBROKEN).all()
+    assert (mark[(d_near > 0.13) & (d_pin > 0.13)] == 0).all()
+    assert 0 < (mark == UNBROKEN).sum() and 0 < (mark == 0).sum()

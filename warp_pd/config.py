@@ -8,14 +8,12 @@ from __future__ import annotations
 import math
 import re
 import tomllib
-from collections.abc import MutableMapping
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
-import tomlkit
-
 from .errors import ConfigError
+from .overrides import apply_overrides, override_text
 from .schema import (all_positive, in_range, non_negative, nonzero_vector, parse, positive,
                      spec)
 
@@ -246,6 +244,10 @@ class Cylinder:
         "bonds of points within this distance of the cylinder's starting surface never break (a "
         "loading pin or support spreads its load over a contact width the lattice cannot resolve) [m]",
         0.0, check=non_negative)
+    no_failure_zone: str = spec(
+        "what the zone's bonds keep: 'unbroken' (they never break but may yield) or 'elastic' "
+        "(they neither break nor yield, so no row of points under a line contact crushes)",
+        "unbroken", choices=("unbroken", "elastic"))
 
     def validate(self, path):
         if self.direction is None and (self.speed_m_s > 0 or self.standoff_m is not None):
@@ -420,49 +422,6 @@ def builtin_names() -> list[str]:
 
 def builtin_text(name: str) -> str:
     return resources.files("warp_pd.scenarios").joinpath(f"{name}.toml").read_text()
-
-
-def parse_override(item: str) -> tuple[list[str], object]:
-    """`section.key=value`, the value read as TOML (a bare word is taken as a string)."""
-    if "=" not in item:
-        raise ConfigError(item, "an override must look like section.key=value")
-    key, raw = item.split("=", 1)
-    try:
-        value = tomllib.loads(f"v = {raw}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = raw
-    return key.strip().split("."), value
-
-
-def apply_overrides(table: dict, overrides: list[str]) -> dict:
-    for item in overrides:
-        keys, value = parse_override(item)
-        node = table
-        for k in keys[:-1]:
-            node = node.setdefault(k, {})
-            if not isinstance(node, dict):
-                raise ConfigError(".".join(keys), f"`{k}` is not a table")
-        node[keys[-1]] = value
-    return table
-
-
-def override_text(text: str, source: str, overrides: list[str]) -> str:
-    """The scenario's TOML text with the overrides written into it by a TOML editor (tomlkit),
-    so that comments, layout and every string form survive; a comment line says where it
-    came from."""
-    doc = tomlkit.parse(text)
-    for item in overrides:
-        keys, value = parse_override(item)
-        node = doc
-        for k in keys[:-1]:
-            if k not in node:
-                node[k] = tomlkit.table()
-            node = node[k]
-            if not isinstance(node, MutableMapping):
-                raise ConfigError(".".join(keys), f"`{k}` is not a table")
-        node[keys[-1]] = value
-    origin = f"{source} with --set " + " --set ".join(overrides)
-    return "# " + origin.encode("unicode_escape").decode("ascii") + "\n" + tomlkit.dumps(doc)
 
 
 def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> LoadedScenario:

@@ -18,7 +18,7 @@ from .geometry import boundary_sets, lattice_points, start_center, unit
 from .errors import WarpPdError
 from .kernels.fixed_point import MAX_POINTS, push_quantum_kg_m
 from .kernels.neighbors import build_bond_list, check_slot_count, slot_strides
-from .kernels.types import SCALARS, vec3_of
+from .kernels.types import HELD_ELASTIC, SCALARS, UNBROKEN, vec3_of
 from .memory import choose_layout
 from .kernels.stencil import fill_partners
 from .stencil import Stencil, build_stencil
@@ -269,19 +269,22 @@ def _cylinders(config: Scenario, points: np.ndarray, device: str) -> Cylinders:
 
 
 def _no_failure_zones(config: Scenario, points: np.ndarray, cylinders: Cylinders, device: str):
-    """uint8 per point, 1 within `no_failure_depth_m` of a cylinder's starting surface; None if no zones."""
-    depths = [config.cylinders[n].no_failure_depth_m for n in cylinders.names]
-    if not any(d > 0 for d in depths):
+    """uint8 per point within `no_failure_depth_m` of a cylinder's starting surface: UNBROKEN, or
+    HELD_ELASTIC for an 'elastic' zone (the stricter mark where zones overlap); None if no zones."""
+    specs = [config.cylinders[n] for n in cylinders.names]
+    if not any(c.no_failure_depth_m > 0 for c in specs):
         return None
-    mask = np.zeros(len(points), dtype=bool)
+    mark = np.zeros(len(points), dtype=np.uint8)
     centers = cylinders.center0.numpy()
-    for i, depth in enumerate(depths):
-        if depth > 0:
+    for i, cyl in enumerate(specs):
+        if cyl.no_failure_depth_m > 0:
             a = cylinders.axis_host[i]
             rel = points - centers[i]
             radial = np.linalg.norm(rel - np.outer(rel @ a, a), axis=1)
-            mask |= radial - cylinders.radius_m[i] <= depth
-    return wp.array(mask.astype(np.uint8), dtype=wp.uint8, device=device)
+            inside = radial - cylinders.radius_m[i] <= cyl.no_failure_depth_m
+            kind = HELD_ELASTIC if cyl.no_failure_zone == "elastic" else UNBROKEN
+            mark[inside] = np.maximum(mark[inside], kind)
+    return wp.array(mark, dtype=wp.uint8, device=device)
 
 
 def build_model(config: Scenario, device: str, timings: dict | None = None) -> Model:

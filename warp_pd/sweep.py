@@ -24,7 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import LoadedScenario, load_scenario, parse_override
+from .config import LoadedScenario, load_scenario
+from .overrides import parse_override
 from .errors import ConfigError, Interrupted, WarpPdError
 from .lock import SWEEP_LOCK, FolderLock
 from .paths import check_output_dir
