@@ -29,7 +29,7 @@ from .launch import LaunchPlan, launch, launch_together
 from .pairs import pair_force_kernel
 from .fixed_point import damage_quanta
 from .stencil import cell_class, cell_shift, lattice_cell, position_func
-from .types import BROKEN_BELOW, BROKEN_STRETCH, HELD_ELASTIC, ModelArrays, StateArrays, vec3_of
+from .types import BROKEN_BELOW, BROKEN_STRETCH, ModelArrays, StateArrays, held_elastic, vec3_of
 
 
 # Slots a thread loads before it evaluates any of them: independent gathers in flight hide
@@ -169,11 +169,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                                 sp = sp_old[q]
                                 # Ice yields only in compression: s_p follows s so that s - s_p = -s_Y.
                                 if s - sp < -s_yield:
-                                    held = False
-                                    if wp.static(protected_points):
-                                        held = (unbreakable[i] == wp.uint8(HELD_ELASTIC)
-                                                or unbreakable[j] == wp.uint8(HELD_ELASTIC))
-                                    if not held:
+                                    if not held_elastic(unbreakable, i, j, wp.static(protected_points)):
                                         sp = s + s_yield
                                         plastic_stretch[b] = sp
                                 elastic = s - sp

@@ -28,7 +28,7 @@ import warp as wp
 
 from .fixed_point import damage_quanta
 from .stencil import cell_class, cell_shift, explicit_reverse, lattice_cell, position_func, stencil_reverse
-from .types import BROKEN_BELOW, BROKEN_STRETCH, HELD_ELASTIC, vec3_of
+from .types import BROKEN_BELOW, BROKEN_STRETCH, held_elastic, vec3_of
 
 
 @dataclass
@@ -177,11 +177,7 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
             if wp.static(plastic):
                 # Ice yields only in compression: s_p follows s so that s - s_p = -s_Y.
                 if s - sp < -s_yield:
-                    held = False
-                    if wp.static(protected_points):
-                        held = (unbreakable[i] == wp.uint8(HELD_ELASTIC)
-                                or unbreakable[j] == wp.uint8(HELD_ELASTIC))
-                    if not held:
+                    if not held_elastic(unbreakable, i, j, wp.static(protected_points)):
                         sp = s + s_yield
                         plastic_stretch[b] = sp
                         rb = wp.static(reverse_of)(b, j, cell_j, number, reverse, width, dims, class_step,

@@ -18,6 +18,15 @@ UNBROKEN = 1
 HELD_ELASTIC = 2
 
 
+@wp.func
+def held_elastic(mark: wp.array(dtype=wp.uint8), i: int, j: int, zones: bool) -> bool:
+    """Whether the bond i-j may not yield: either end in an elastic no-failure zone (`mark` is
+    read only where the scene has zones)."""
+    if not zones:
+        return False
+    return mark[i] == wp.uint8(HELD_ELASTIC) or mark[j] == wp.uint8(HELD_ELASTIC)
+
+
 def vec3_of(scalar):
     """The 3-vector type whose components are `scalar`."""
     return wp.types.vector(3, scalar)
