@@ -181,7 +181,9 @@ def _beam(figs: Figures, config, data, t, summary: dict) -> None:
     before = t <= t_fail if t_fail is not None else t >= 0  # the run-on after the crack is not the test
     figure, ax = figs.new((8.5, 4))
     ax.plot(deflection[before] * 1e3, force[before], lw=0.8, label="warp-pd (smoothed load)")
-    top = 1.2 * max(float(np.max(force)), 1e-30)
+    p_theory = beam_failure_load_theory(config)
+    # up to the first break, and the theory's load in view: the run-on's crack is not the test
+    top = 1.2 * max(float(np.max(force[before])), p_theory or 0.0, 1e-30)
     far = float(np.max(deflection[before]))
 
     def line(slope, *style, **kw):  # load = slope x deflection, up to the plot's top
@@ -193,7 +195,6 @@ def _beam(figs: Figures, config, data, t, summary: dict) -> None:
     if summary.get("stiffness_N_per_m") is not None:
         fit = summary["stiffness_N_per_m"]
         line(fit, "--", color="tab:green", label=f"fitted k = {fit:.4g} N/m ({fit / k:.2f} of theory)")
-    p_theory = beam_failure_load_theory(config)
     if p_theory is not None:
         ax.axhline(p_theory, color="k", ls="-.", lw=0.8, label=f"beam theory P(sigma_t) = {p_theory:.4g} N")
     if summary.get("deflection_at_fail_m") is not None:
