@@ -7,6 +7,7 @@ import pytest
 
 from warp_pd.beam_layout import beam_overrides, contact_line_span_m
 from warp_pd.config import load_scenario
+from warp_pd.kernels.types import HELD_ELASTIC
 from warp_pd.model import build_model
 
 E, RHO = 6.81e9, 896.977
@@ -29,12 +30,19 @@ def test_scenario_builds_as_specified(device):
         rel = model.x0_host - centers[name]
         d = np.hypot(rel[:, 0], rel[:, 2]) - r
         assert d.min() == pytest.approx(1e-9, abs=1e-12)
+    # held elastic within 15 mm of each cylinder: under a line contact the top row would
+    # otherwise yield at sigma_s b dx and the pin sink in before the beam bends to failure
+    zone = np.zeros(model.n_points, dtype=bool)
+    for name, r in zip(b.names, b.radius_m):
+        rel = model.x0_host - centers[name]
+        zone |= np.hypot(rel[:, 0], rel[:, 2]) - r <= 0.015
+    assert (model.unbreakable.numpy() == np.where(zone, HELD_ELASTIC, 0)).all() and zone.sum() > 0
     pin = cfg.cylinders["pin"]
     assert pin.speed_m_s == pytest.approx(0.763e-3 * SPEED_FACTOR) and pin.direction == (0.0, 0.0, -1.0)
     assert b.load_direction_host[b.names.index("pin")].tolist() == [0.0, 0.0, 1.0]  # reaction, upwards
 
 
-SPEED_FACTOR = 50  # the scenario's default pin speed over the test's 0.763 mm/s
+SPEED_FACTOR = 10  # the scenario's default pin speed over the test's 0.763 mm/s
 
 
 def test_tensile_strength_from_eq21_22():
