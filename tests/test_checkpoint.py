@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -384,6 +385,26 @@ def test_a_full_disk_stops_with_one_message_and_keeps_the_files(tmp_path):
     assert done.returncode == 2, done.stderr
     lines = [ln for ln in done.stderr.splitlines() if not ln.startswith("warning: ")]  # (the case's dt warning)
     assert len(lines) == 1 and "could not write" in lines[0] and "checkpoint.h5" in lines[0] and "MB needed" in lines[0]
+    assert "free some space" in lines[0]
     assert not list(out.glob("*.tmp"))
     with h5py.File(out / "results.h5", "r") as f:
         assert f["time"].shape[0] > 0
+
+
+def test_a_failed_write_says_what_to_do_by_its_cause():
+    """Only a full disk (or quota, or file-size limit) is answered with "free some space"; a
+    folder without write access, or another cause (a lock, say), gets its own advice."""
+    import errno
+
+    from warp_pd.io.write_errors import write_failure
+
+    def message(err):
+        return str(write_failure(Path("/tmp/x/results.h5"), err, 1000))
+
+    assert "free some space" in message(OSError(errno.ENOSPC, "No space left on device"))
+    assert "free some space" in message(RuntimeError("unable to extend file properly, errno = 27, "
+                                                     "error message = 'File too large'"))
+    assert "make the folder writable" in message(OSError(errno.EROFS, "Read-only file system"))
+    assert "make the folder writable" in message(PermissionError(errno.EACCES, "Permission denied"))
+    locked = message(OSError(errno.EAGAIN, "Unable to synchronously open file (unable to lock file)"))
+    assert "free some space" not in locked and "writable" not in locked and "results.h5" in locked

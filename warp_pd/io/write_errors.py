@@ -4,6 +4,7 @@ naming the file and the space it needed, instead of a trail of HDF5 tracebacks."
 from __future__ import annotations
 
 import contextlib
+import errno
 import shutil
 from pathlib import Path
 
@@ -22,7 +23,22 @@ def write_failure(path: Path, err: BaseException, needed_bytes: int | None = Non
         free = "free space unknown"
     need = f", about {needed_bytes / 1e6:,.1f} MB needed" if needed_bytes else ""
     return OutputWriteError(f"could not write {path} ({free}{need}): {err}. The files written before it are "
-                            "kept; free some space and resume (warp-pd resume) or rerun")
+                            f"kept; {remedy(err)} and resume (warp-pd resume) or rerun")
+
+
+NO_SPACE = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG}
+NO_ACCESS = {errno.EACCES, errno.EPERM, errno.EROFS}
+
+
+def remedy(err: BaseException) -> str:
+    """What the user can do, by the error's errno (or, for the RuntimeErrors h5py raises
+    without one, its text): only a full disk is answered with "free some space"."""
+    code, text = getattr(err, "errno", None), str(err).lower()
+    if code in NO_SPACE or any(w in text for w in ("no space left", "quota", "file too large")):
+        return "free some space"
+    if code in NO_ACCESS or any(w in text for w in ("permission denied", "read-only file system")):
+        return "make the folder writable"
+    return "remove the cause"
 
 
 @contextlib.contextmanager
