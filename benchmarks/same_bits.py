@@ -25,7 +25,8 @@ DURATIONS_S = {"bar": 0.004, "ice_column": 0.25, "ice_column_crushing": 0.25, "t
 # Entries that may differ between two runs of the same physics.
 # Checkpoint arrays that were renamed: old -> new.
 RENAMED = {"state|body_center": "state|cylinder_center", "state|body_force": "state|cylinder_force"}
-VOLATILE = {"wall_s", "run_dir", "neighbor_build_s", "started_at", "written_at", "resumed_at", "warp_pd_version"}
+VOLATILE = {"wall_s", "run_dir", "neighbor_build_s", "started_at", "finished_at", "written_at", "resumed_at",
+            "warp_pd_version"}
 
 
 def run(out: Path, device: str) -> None:
