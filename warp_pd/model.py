@@ -124,7 +124,7 @@ class Model:
     probe_names: list[str]
     probe_index: wp.array  # int32 per probe: the watched point
     probe_direction: wp.array  # vec3d per probe: unit direction of the recorded displacement
-    _unread: list | None = None  # placeholder arguments (_placeholders)
+    _unread: list | None = None  # the placeholder arguments, made once (_placeholders)
 
     @property
     def bond_layout(self) -> str:
