@@ -122,8 +122,8 @@ def test_plot_writes_the_ice_figures(runs, device):
         picked = plot_run(Path(runs[device][0]["run_dir"]), damage_times_s=[0.03, 0.01])
         assert any(p.name == "damage_top_view.png" for p in picked)
     # vector formats too, at the resolution asked for
-    svg = plot_run(Path(runs[device][0]["run_dir"]), "svg", 100)
-    assert all(p.suffix == ".svg" and p.read_text().lstrip().startswith("<?xml") for p in svg)
+    svg = [p for p in plot_run(Path(runs[device][0]["run_dir"]), "svg", 100) if p.name != "damage_render.png"]
+    assert svg and all(p.suffix == ".svg" and p.read_text().lstrip().startswith("<?xml") for p in svg)
 
 
 def test_plot_refuses_a_format_it_cannot_write(runs, device):
@@ -134,3 +134,36 @@ def test_plot_refuses_a_format_it_cannot_write(runs, device):
 
     with pytest.raises(WarpPdError, match="--format"):
         plot_run(Path(runs[device][0]["run_dir"]), "bmp")
+
+
+def test_plot_renders_the_damage_in_3d_or_says_why_not(runs, device):
+    """pyvista's off-screen render: one panel per snapshot (t = 0, 0.01, 0.02, 0.03 s: a 2 x 2
+    grid), the crushed points drawn dark (inferno_r: damage 1 is near black) where at t = 0
+    nothing is broken; without an OpenGL context, a warning that says so and no file."""
+    from pathlib import Path
+
+    import matplotlib.pyplot as plt
+    import numpy as np
+    import pyvista
+
+    from warp_pd.damage_render import PANEL_PX
+    from warp_pd.plots import plot_run
+
+    run_dir = Path(runs[device][0]["run_dir"])
+    notes = []
+    written = plot_run(run_dir, warn=notes.append)
+    render = run_dir / "plots" / "damage_render.png"
+    if render not in written:
+        assert not render.exists() and any("3-D damage render" in n for n in notes), notes
+        pytest.skip(f"no off-screen rendering here: {notes}")
+    img = plt.imread(render)[..., :3]
+    w, h = PANEL_PX
+    assert img.shape[:2] == (2 * h, 2 * w)
+    last = pyvista.read(run_dir / "snapshots" / "step_000003.vtm")["ice"]
+    crushed = int((np.asarray(last.point_data["damage"]) > 0.5).sum())
+    # dark pixels in the middle half of each panel, where the camera looks (the damaged zone),
+    # clear of the time label and the scalar bar
+    dark = [int((img[r * h + h // 4:r * h + 3 * h // 4, c * w + w // 4:c * w + 3 * w // 4].max(axis=2) < 0.3).sum())
+            for r in range(2) for c in range(2)]
+    if crushed:
+        assert dark[3] > dark[0], (dark, crushed)

@@ -256,7 +256,8 @@ def plot(run_dir: Path = typer.Argument(..., help="a run directory (results.h5) 
     try:
         is_sweep = (run_dir / "sweep.csv").is_file()
         for path in (plot_sweep(run_dir, format_, dpi) if is_sweep
-                     else plot_run(run_dir, format_, dpi, list(damage_at) or None)):
+                     else plot_run(run_dir, format_, dpi, list(damage_at) or None,
+                                   warn=lambda text: typer.echo(f"warning: {text}", err=True))):
             typer.echo(str(path))
     except WarpPdError as err:
         _fail(err)

@@ -15,6 +15,7 @@ Legends sit beside the axes, never on the curves; units are in mathtext.
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -50,6 +51,7 @@ class Figures:
         self.out, self.fmt, self.dpi = out, fmt, dpi
         self.plt = _pyplot()
         self.written: list[Path] = []
+        self.notes: list[str] = []  # what could not be drawn, and why (warnings for the user)
 
     def new(self, size=(8.5, 3.4), ncols: int = 1):
         return self.plt.subplots(1, ncols, figsize=size, constrained_layout=True)
@@ -74,9 +76,11 @@ class Figures:
         return path
 
 
-def plot_run(run_dir: Path, fmt: str = "png", dpi: int = 150, damage_times_s: list[float] | None = None) -> list[Path]:
+def plot_run(run_dir: Path, fmt: str = "png", dpi: int = 150, damage_times_s: list[float] | None = None,
+             warn=None) -> list[Path]:
     """Write the figures of one run into RUN_DIR/plots/ and return their paths; the damage map
-    at the snapshots nearest `damage_times_s` (default: up to four spread over the run)."""
+    at the snapshots nearest `damage_times_s` (default: up to four spread over the run). What
+    could not be drawn goes to `warn(text)` (default: warnings.warn)."""
     run = read_run(run_dir)
     config, data, summary = run.config, run.series, run.summary or {}
     figs = Figures(run.run_dir / "plots", fmt, dpi)
@@ -90,6 +94,8 @@ def plot_run(run_dir: Path, fmt: str = "png", dpi: int = 150, damage_times_s: li
     if name is not None and f"{name}/u" in data:
         _structure(figs, config, data, t, summary, name)
     _damage_maps(figs, run.run_dir, config, damage_times_s)
+    for text in figs.notes:
+        (warn or warnings.warn)(text)
     return figs.written
 
 
@@ -254,3 +260,17 @@ def _damage_maps(figs: Figures, run_dir: Path, config, wanted_s: list[float] | N
     figure.colorbar(mappable, ax=list(axes), label="damage", shrink=0.8)
     figs.save(figure, axes, "damage_top_view", f"x [{UNITS['m']}]", f"y [{UNITS['m']}]",
               f"{config.scenario.name}: damage from above")
+    _damage_render(figs, run_dir / "snapshots", config.body.name, [f"step_{p.stem.rsplit('_', 1)[1]}.vtm" for p in picks])
+
+
+def _damage_render(figs: Figures, snapshots_dir: Path, body: str, steps: list[str]) -> None:
+    """The same snapshots rendered in 3-D off-screen by pyvista (always PNG: a render is raster)."""
+    from .damage_render import render_in_child
+
+    figs.out.mkdir(exist_ok=True)
+    path = figs.out / "damage_render.png"
+    why = render_in_child(path, snapshots_dir, steps, body)
+    if why is None:
+        figs.written.append(path)
+    else:
+        figs.notes.append(why)
