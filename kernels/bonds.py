@@ -1,9 +1,9 @@
 """Bond forces: the micro-plastic bond law (Eq 2), compression-only yield (Eq 6-7, 11),
 tension/compression failure (Eq 8, sec 3.1) and per-point damage counters (Eq 9).
 
-Layout: point i owns its directed bonds in slots k = 0..bond_count[i)-1, at
-k * slot_stride + i * point_stride: bond-major on CUDA, so consecutive threads read
-consecutive words, point-major on the CPU (kernels/neighbors.py). The partner of a slot and
+Layout: point i owns its directed bonds in slots k = 0..bond_count[i)-1, entry [k, i] of the
+per-slot arrays: bond-major on CUDA, so consecutive threads read consecutive words,
+point-major on the CPU (kernels/slots.py). The partner of a slot and
 its x0 are loaded (explicit layout) or, with `stencil`, computed from the lattice index and the
 stencil's tables (warp_pd/stencil.py, kernels/stencil.py): the same slots, the same values, the
 same arithmetic after. Both directions of a
@@ -53,9 +53,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     def bond_forces(
         x0: wp.array(dtype=vec3),
         u: wp.array(dtype=vec3),
-        partner: wp.array(dtype=wp.int32),
-        slot_stride: wp.int32,
-        point_stride: wp.int32,
+        partner: wp.array2d(dtype=wp.int32),
         bond_count: wp.array(dtype=wp.int32),
         dims: wp.vec3i,
         stencil_size: wp.int32,
@@ -63,10 +61,10 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         class_rows: wp.array(dtype=wp.int16),
         class_step: wp.array(dtype=wp.int32),
         coords: wp.array(dtype=vec3),
-        alive: wp.array(dtype=wp.uint8),
-        plastic_stretch: wp.array(dtype=scalar),
+        alive: wp.array2d(dtype=wp.uint8),
+        plastic_stretch: wp.array2d(dtype=scalar),
         unbreakable: wp.array(dtype=wp.uint8),
-        bond_factor: wp.array(dtype=scalar),
+        bond_factor: wp.array2d(dtype=scalar),
         c0: scalar,
         inv_delta2: scalar,
         volume: scalar,
@@ -87,7 +85,6 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         t = wp.tid()
         lane = t / points_here  # consecutive threads: consecutive points, one lane
         i = t - lane * points_here + first_point
-        base = i * point_stride
         xi_i = x0[i]
         u_i = u[i]
         count = bond_count[i]
@@ -109,23 +106,23 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
             x_j = vectors()
             for q in range(unroll):
                 kq = k + q * lanes
-                b = base + wp.min(kq, count - 1) * slot_stride  # past the end: a valid slot, ignored
+                b = wp.min(kq, count - 1)  # past the end: a valid slot, ignored
                 slots[q] = b
                 if wp.static(stencil):
-                    offset = offsets[wp.int32(class_rows[row + wp.min(kq, count - 1)])]
+                    offset = offsets[wp.int32(class_rows[row + b])]
                     partners[q] = i + offset[3]
                     x_j[q] = cell_position(cell_shift(cell, offset), dims, coords)
                 else:
-                    partners[q] = partner[b]
+                    partners[q] = partner[b, i]
                 if kq < count:
                     live[q] = 1
                 if wp.static(plastic):
-                    sp_old[q] = plastic_stretch[b]
+                    sp_old[q] = plastic_stretch[b, i]
                 dead = False
                 if wp.static(in_stretch):
                     dead = sp_old[q] >= scalar(BROKEN_BELOW)
                 elif wp.static(damage):
-                    dead = alive[b] == wp.uint8(0)
+                    dead = alive[b, i] == wp.uint8(0)
                 if dead:
                     if wp.static(capped):
                         pushes_only[q] = 1
@@ -160,9 +157,9 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                                     broke = False
                             if broke:
                                 if wp.static(in_stretch):
-                                    plastic_stretch[b] = scalar(BROKEN_STRETCH)
+                                    plastic_stretch[b, i] = scalar(BROKEN_STRETCH)
                                 else:
-                                    alive[b] = wp.uint8(0)
+                                    alive[b, i] = wp.uint8(0)
                                 newly += 1
                         if wp.static(plastic):
                             if not broke:
@@ -171,14 +168,14 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                                 if s - sp < -s_yield:
                                     if not held_elastic(unbreakable, i, j, wp.static(protected_points)):
                                         sp = s + s_yield
-                                        plastic_stretch[b] = sp
+                                        plastic_stretch[b, i] = sp
                                 elastic = s - sp
                     if not broke:
                         c = c0
                         if wp.static(parabolic):
                             c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
                         if wp.static(corrected):
-                            c = c * bond_factor[b]  # surface correction (kernels/surface.py)
+                            c = c * bond_factor[b, i]  # surface correction (kernels/surface.py)
                         if r > scalar(0.0):
                             f += (c * elastic * volume / r) * y
             k += unroll * lanes
@@ -209,7 +206,7 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -
     kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
                                m.unbreakable is not None, capped=m.broken_bonds_push,
                                corrected=m.bond_factor is not None, stencil=m.stencil is not None)
-    inputs = [m.x0, state.u, m.partner_input, *m.strides, m.bond_count, *m.layout_inputs, state.bond_alive,
+    inputs = [m.x0, state.u, m.partner_input, m.bond_count, *m.layout_inputs, state.bond_alive,
               state.plastic_stretch, m.unbreakable, m.bond_factor, m.c0, m.inv_delta2, m.volume_m3,
               1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield, m.s_cap]
     outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]
@@ -229,7 +226,7 @@ def pair_force_launch(model: ModelArrays, state: StateArrays, plan: LaunchPlan):
     kernel = pair_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
                                m.unbreakable is not None, m.broken_bonds_push, m.bond_factor is not None,
                                stencil=m.stencil is not None)
-    inputs = [m.x0, state.u, m.partner_input, m.strides[1], m.bond_count, pairs.reverse, pairs.first_upper,
+    inputs = [m.x0, state.u, m.partner_input, m.bond_count, pairs.reverse, pairs.first_upper,
               *m.layout_inputs, *m.pair_layout_inputs, state.bond_alive, state.plastic_stretch, m.unbreakable,
               m.bond_factor, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield, m.s_cap]
     return kernel, inputs, [state.acc, state.broken_count, state.broken_total, state.damage_sum]

@@ -30,38 +30,35 @@ def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool, correct
         i: int,
         x0: wp.array(dtype=vec3),
         u: wp.array(dtype=vec3),
-        partner: wp.array(dtype=wp.int32),
-        slot_stride: wp.int32,
-        point_stride: wp.int32,
+        partner: wp.array2d(dtype=wp.int32),
         bond_count: wp.array(dtype=wp.int32),
-        alive: wp.array(dtype=wp.uint8),
-        plastic_stretch: wp.array(dtype=scalar),
-        bond_factor: wp.array(dtype=scalar),
+        alive: wp.array2d(dtype=wp.uint8),
+        plastic_stretch: wp.array2d(dtype=scalar),
+        bond_factor: wp.array2d(dtype=scalar),
         c0: wp.float64,
         inv_delta2: wp.float64,
         volume: wp.float64,
     ):
         total = wp.float64(0.0)
         for k in range(bond_count[i]):
-            b = k * slot_stride + i * point_stride
             if wp.static(plastic and damage):
-                if plastic_stretch[b] >= scalar(BROKEN_BELOW):
+                if plastic_stretch[k, i] >= scalar(BROKEN_BELOW):
                     continue
             elif wp.static(damage):
-                if alive[b] == wp.uint8(0):
+                if alive[k, i] == wp.uint8(0):
                     continue
-            j = partner[b]
+            j = partner[k, i]
             xi = wp.vec3d(x0[j] - x0[i])
             y = xi + wp.vec3d(u[j] - u[i])
             r0 = wp.length(xi)
             s = (wp.length(y) - r0) / r0
             if wp.static(plastic):
-                s = s - wp.float64(plastic_stretch[b])
+                s = s - wp.float64(plastic_stretch[k, i])
             c = c0
             if wp.static(parabolic):
                 c = c0 * (wp.float64(1.0) - r0 * r0 * inv_delta2)
             if wp.static(corrected):
-                c = c * wp.float64(bond_factor[b])
+                c = c * wp.float64(bond_factor[k, i])
             total += wp.float64(0.5) * c * s * s * r0 * volume
         return wp.float64(0.5) * total
 
@@ -69,20 +66,18 @@ def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool, correct
     def point_energy(
         x0: wp.array(dtype=vec3),
         u: wp.array(dtype=vec3),
-        partner: wp.array(dtype=wp.int32),
-        slot_stride: wp.int32,
-        point_stride: wp.int32,
+        partner: wp.array2d(dtype=wp.int32),
         bond_count: wp.array(dtype=wp.int32),
-        alive: wp.array(dtype=wp.uint8),
-        plastic_stretch: wp.array(dtype=scalar),
-        bond_factor: wp.array(dtype=scalar),
+        alive: wp.array2d(dtype=wp.uint8),
+        plastic_stretch: wp.array2d(dtype=scalar),
+        bond_factor: wp.array2d(dtype=scalar),
         c0: wp.float64,
         inv_delta2: wp.float64,
         volume: wp.float64,
         strain_energy_density: wp.array(dtype=wp.float64),
     ):
         i = wp.tid()
-        strain_energy_density[i] = density(i, x0, u, partner, slot_stride, point_stride, bond_count, alive,
+        strain_energy_density[i] = density(i, x0, u, partner, bond_count, alive,
                                            plastic_stretch, bond_factor, c0, inv_delta2, volume)
 
     @wp.kernel(module="unique", enable_backward=False, module_options=atomics_mode(deterministic))
@@ -92,13 +87,11 @@ def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool, correct
         x0: wp.array(dtype=vec3),
         u: wp.array(dtype=vec3),
         v: wp.array(dtype=vec3),
-        partner: wp.array(dtype=wp.int32),
-        slot_stride: wp.int32,
-        point_stride: wp.int32,
+        partner: wp.array2d(dtype=wp.int32),
         bond_count: wp.array(dtype=wp.int32),
-        alive: wp.array(dtype=wp.uint8),
-        plastic_stretch: wp.array(dtype=scalar),
-        bond_factor: wp.array(dtype=scalar),
+        alive: wp.array2d(dtype=wp.uint8),
+        plastic_stretch: wp.array2d(dtype=scalar),
+        bond_factor: wp.array2d(dtype=scalar),
         c0: wp.float64,
         inv_delta2: wp.float64,
         volume: wp.float64,
@@ -110,7 +103,7 @@ def energy_kernels(scalar, parabolic: bool, plastic: bool, damage: bool, correct
         i = wp.tid() + first_point
         if step[0] % every != 0:
             return
-        w = density(i, x0, u, partner, slot_stride, point_stride, bond_count, alive, plastic_stretch, bond_factor,
+        w = density(i, x0, u, partner, bond_count, alive, plastic_stretch, bond_factor,
                     c0, inv_delta2, volume)
         vi = wp.vec3d(v[i])
         wp.atomic_add(sums, 2 * slot, w * volume)
@@ -143,7 +136,7 @@ def strain_energy_density(model: ModelArrays, state: StateArrays, out: wp.array)
     """out[i] <- W_i [J/m^3]."""
     m = model
     wp.launch(energy_kernels(m.scalar, m.parabolic, m.plastic, m.damage, m.bond_factor is not None)[0], dim=m.n_points,
-              inputs=[m.x0, state.u, m.bond_partner, *m.strides, m.bond_count, state.bond_alive, state.plastic_stretch,
+              inputs=[m.x0, state.u, m.bond_partner, m.bond_count, state.bond_alive, state.plastic_stretch,
                       m.bond_factor, float(m.c0), float(m.inv_delta2), float(m.volume_m3)],
               outputs=[out], device=m.device)
 
@@ -185,7 +178,7 @@ def record_energies(model: ModelArrays, state: StateArrays, plan: LaunchPlan, ev
     _, accumulate = energy_kernels(m.scalar, m.parabolic, m.plastic, m.damage, m.bond_factor is not None,
                                    plan.deterministic)
     bounds = energy_ranges(plan, m.n_points)
-    inputs = [state.step, int(every), m.x0, state.u, state.v, m.bond_partner, *m.strides, m.bond_count,
+    inputs = [state.step, int(every), m.x0, state.u, state.v, m.bond_partner, m.bond_count,
               state.bond_alive, state.plastic_stretch, m.bond_factor, float(m.c0), float(m.inv_delta2), float(m.volume_m3),
               0.5 * float(m.point_mass_kg)]
 

@@ -7,8 +7,7 @@ the same on every device and run.
 
 import warp as wp
 
-# Bond slots are addressed as k * slot_stride + i * point_stride in 32-bit integers.
-MAX_BOND_SLOTS = 2**31 - 1
+from .slots import check_slot_shape, new_slot_array
 
 
 @wp.kernel(enable_backward=False)
@@ -37,28 +36,26 @@ def fill_neighbors(
     exact: wp.array(dtype=wp.vec3d),
     query_radius: float,
     delta: wp.float64,
-    slot_stride: wp.int32,
-    point_stride: wp.int32,
-    partner: wp.array(dtype=wp.int32),
+    partner: wp.array2d(dtype=wp.int32),
 ):
     i = wp.tid()
-    base = i * point_stride
     query = wp.hash_grid_query(grid, points[i], query_radius)
     j = int(0)
     c = int(0)
     while wp.hash_grid_query_next(query, j):
         if j != i and wp.length(exact[j] - exact[i]) <= delta:
-            # Insertion sort into the point's strided slots keeps them ordered by index.
+            # Insertion sort into the point's slots keeps them ordered by index.
             k = c
-            while k > 0 and partner[(k - 1) * slot_stride + base] > j:
-                partner[k * slot_stride + base] = partner[(k - 1) * slot_stride + base]
+            while k > 0 and partner[k - 1, i] > j:
+                partner[k, i] = partner[k - 1, i]
                 k -= 1
-            partner[k * slot_stride + base] = j
+            partner[k, i] = j
             c += 1
 
 
 def slot_strides(n_points: int, max_bonds: int, device) -> tuple[int, int]:
-    """(slot_stride, point_stride): slot k of point i is at k * slot_stride + i * point_stride.
+    """(slot_stride, point_stride) of the memory order (kernels/slots.py): slot k of point i is
+    entry k * slot_stride + i * point_stride of the array's memory, as a checkpoint stores it.
 
     On CUDA bond-major (k * n + i): neighbouring threads read neighbouring words. On the CPU,
     where one thread walks one point's bonds after another, point-major (i * max_bonds + k):
@@ -67,19 +64,9 @@ def slot_strides(n_points: int, max_bonds: int, device) -> tuple[int, int]:
     return (n_points, 1) if wp.get_device(device).is_cuda else (1, max_bonds)
 
 
-def check_slot_count(n_points: int, max_bonds: int) -> int:
-    """The bond slots of a model, or OverflowError where 32-bit indexing cannot address them."""
-    slots = max_bonds * n_points
-    if slots > MAX_BOND_SLOTS:
-        raise OverflowError(
-            f"the model needs {slots:,} bond slots ({n_points:,} points x {max_bonds} bonds), above the "
-            "2^31-1 that 32-bit bond indexing addresses; coarsen the lattice or reduce the horizon")
-    return slots
-
-
 def build_bond_list(points64, delta, device):
     """(partner, count, max_bonds, (slot_stride, point_stride)) for points given as an (N, 3)
-    float64 numpy array [m]."""
+    float64 numpy array [m]; partner is (max_bonds, N) (kernels/slots.py), -1 past a point's count."""
     import numpy as np
 
     n = len(points64)
@@ -92,9 +79,9 @@ def build_bond_list(points64, delta, device):
     wp.launch(count_neighbors, dim=n, inputs=[grid.id, points, exact, query_radius, float(delta)],
               outputs=[counts], device=device)
     max_bonds = int(counts.numpy().max()) if n else 0
-    slots = check_slot_count(n, max_bonds)
+    check_slot_shape(n, max_bonds)
     strides = slot_strides(n, max_bonds, device)
-    partner = wp.full(max(slots, 1), -1, dtype=wp.int32, device=device)
-    wp.launch(fill_neighbors, dim=n, inputs=[grid.id, points, exact, query_radius, float(delta), *strides],
+    partner = new_slot_array(max_bonds, n, wp.int32, device, fill=-1)
+    wp.launch(fill_neighbors, dim=n, inputs=[grid.id, points, exact, query_radius, float(delta)],
               outputs=[partner], device=device)
     return partner, counts, max_bonds, strides

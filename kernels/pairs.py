@@ -36,7 +36,7 @@ class PairPlan:
     """Bands of points and, per phase (band b in phase b mod (q + 1)), the point order of each
     launch."""
 
-    reverse: wp.array  # int32 per slot: the slot of the same bond seen from its other end (explicit layout)
+    reverse: wp.array  # int32 per slot, (max_bonds, n): the slot number of the same bond at its other end (explicit layout)
     first_upper: wp.array  # int32 per point: its first slot whose partner has a higher index (explicit layout)
     band_size: int  # points per band (the last may be shorter)
     n_bands: int
@@ -57,10 +57,9 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     def pair_forces(
         x0: wp.array(dtype=vec3),
         u: wp.array(dtype=vec3),
-        partner: wp.array(dtype=wp.int32),
-        width: wp.int32,
+        partner: wp.array2d(dtype=wp.int32),
         bond_count: wp.array(dtype=wp.int32),
-        reverse: wp.array(dtype=wp.int32),
+        reverse: wp.array2d(dtype=wp.int32),
         first_upper: wp.array(dtype=wp.int32),
         dims: wp.vec3i,
         stencil_size: wp.int32,
@@ -71,10 +70,10 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         class_first_upper: wp.array(dtype=wp.int32),
         slot_of: wp.array(dtype=wp.int16),
         opposite: wp.array(dtype=wp.int32),
-        alive: wp.array(dtype=wp.uint8),
-        plastic_stretch: wp.array(dtype=scalar),
+        alive: wp.array2d(dtype=wp.uint8),
+        plastic_stretch: wp.array2d(dtype=scalar),
         unbreakable: wp.array(dtype=wp.uint8),
-        bond_factor: wp.array(dtype=scalar),
+        bond_factor: wp.array2d(dtype=scalar),
         c0: scalar,
         inv_delta2: scalar,
         volume: scalar,
@@ -91,7 +90,6 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         damage_sum: wp.array(dtype=wp.int64),
     ):
         i = order[wp.tid()]
-        base = i * width
         xi_i = x0[i]
         u_i = u[i]
         count = bond_count[i]
@@ -109,7 +107,6 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         else:
             first = first_upper[i]
         for k in range(first, count):  # the bonds to lower indices are evaluated there
-            b = base + k
             j = int(0)
             x_j = vec3()
             cell_j = wp.vec3i()
@@ -121,16 +118,16 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                 cell_j = cell_shift(cell, offset)
                 x_j = cell_position(cell_j, dims, coords)
             else:
-                j = partner[b]
+                j = partner[k, i]
                 x_j = x0[j]
             sp = scalar(0.0)
             if wp.static(plastic):
-                sp = plastic_stretch[b]
+                sp = plastic_stretch[k, i]
             dead = False
             if wp.static(in_stretch):
                 dead = sp >= scalar(BROKEN_BELOW)
             elif wp.static(damage):
-                dead = alive[b] == wp.uint8(0)
+                dead = alive[k, i] == wp.uint8(0)
             if wp.static(not capped):
                 if dead:
                     continue
@@ -146,7 +143,7 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                     if wp.static(parabolic):
                         c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
                     if wp.static(corrected):
-                        c = c * bond_factor[b]
+                        c = c * bond_factor[k, i]
                     push = wp.max(wp.min(s, scalar(0.0)), -s_cap)
                     if r > scalar(0.0):
                         fb = (c * push * volume / r) * y
@@ -161,14 +158,14 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                     if unbreakable[i] != wp.uint8(0) or unbreakable[j] != wp.uint8(0):
                         broke = False
                 if broke:
-                    rb = wp.static(reverse_of)(b, j, cell_j, number, reverse, width, dims, class_step,
+                    kr = wp.static(reverse_of)(k, i, cell_j, number, reverse, dims, class_step,
                                                stencil_size, slot_of, opposite)
                     if wp.static(in_stretch):
-                        plastic_stretch[b] = scalar(BROKEN_STRETCH)
-                        plastic_stretch[rb] = scalar(BROKEN_STRETCH)
+                        plastic_stretch[k, i] = scalar(BROKEN_STRETCH)
+                        plastic_stretch[kr, j] = scalar(BROKEN_STRETCH)
                     else:
-                        alive[b] = wp.uint8(0)
-                        alive[rb] = wp.uint8(0)
+                        alive[k, i] = wp.uint8(0)
+                        alive[kr, j] = wp.uint8(0)
                     newly += 1
                     broken[j] = broken[j] + 1
                     damage_j += damage_quanta(1, bond_count[j])
@@ -179,16 +176,16 @@ def pair_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                 if s - sp < -s_yield:
                     if not held_elastic(unbreakable, i, j, wp.static(protected_points)):
                         sp = s + s_yield
-                        plastic_stretch[b] = sp
-                        rb = wp.static(reverse_of)(b, j, cell_j, number, reverse, width, dims, class_step,
+                        plastic_stretch[k, i] = sp
+                        kr = wp.static(reverse_of)(k, i, cell_j, number, reverse, dims, class_step,
                                                    stencil_size, slot_of, opposite)
-                        plastic_stretch[rb] = sp
+                        plastic_stretch[kr, j] = sp
                 elastic = s - sp
             c = c0
             if wp.static(parabolic):
                 c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
             if wp.static(corrected):
-                c = c * bond_factor[b]  # the same factor in both slots (kernels/surface.py)
+                c = c * bond_factor[k, i]  # the same factor in both slots (kernels/surface.py)
             if r > scalar(0.0):
                 fb = (c * elastic * volume / r) * y
                 f += fb

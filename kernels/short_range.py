@@ -42,7 +42,7 @@ class PairList:
     positions: wp.array  # vec3 float32, positions at the last build (the grid's points) [m]
     built_at: wp.array  # positions at the last build, in the model's precision [m]
     partner: wp.array  # int32 (n * capacity), point-major, ascending within each point
-    bond_slot: wp.array  # int32 (n * capacity): the slot of bond (i, j), or -1 if they were never bonded
+    bond_slot: wp.array  # int32 (n * capacity): the slot number k at i of bond (i, j), or -1 if never bonded
     count: wp.array  # int32 per point, candidates held
     rebuild: wp.array  # int32[1], 1 when the next step must rebuild the list
     builds: wp.array  # int32[1], builds so far
@@ -53,6 +53,9 @@ def new_pair_list(n_points: int, scalar, radius_m: float, capacity: int, device)
     grid = wp.HashGrid(128, 128, 128, device=device)
     grid.reserve(n_points)
     slots = max(n_points * capacity, 1)
+    if slots > 2**31 - 1:  # the list is flat, indexed i * capacity + k in 32 bits
+        raise OverflowError(f"short-range contact: {n_points:,} points x {capacity} candidates is above the "
+                            "2^31-1 entries its list addresses; lower contact.pair_capacity or coarsen the lattice")
     return PairList(grid=grid, radius_m=radius_m, capacity=capacity,
                     positions=wp.zeros(n_points, dtype=wp.vec3, device=device),
                     built_at=wp.zeros(n_points, dtype=vec3_of(scalar), device=device),
@@ -82,9 +85,7 @@ def pair_list_kernels(scalar):
         positions: wp.array(dtype=wp.vec3),
         radius: float,
         capacity: wp.int32,
-        bond_partner: wp.array(dtype=wp.int32),
-        slot_stride: wp.int32,
-        point_stride: wp.int32,
+        bond_partner: wp.array2d(dtype=wp.int32),
         bond_count: wp.array(dtype=wp.int32),
         partner: wp.array(dtype=wp.int32),
         bond_slot: wp.array(dtype=wp.int32),
@@ -120,14 +121,14 @@ def pair_list_kernels(scalar):
             hi = n_bonds
             while lo < hi:
                 mid = (lo + hi) / 2
-                if bond_partner[mid * slot_stride + i * point_stride] < jj:
+                if bond_partner[mid, i] < jj:
                     lo = mid + 1
                 else:
                     hi = mid
             slot = int(-1)
             if lo < n_bonds:
-                if bond_partner[lo * slot_stride + i * point_stride] == jj:
-                    slot = lo * slot_stride + i * point_stride
+                if bond_partner[lo, i] == jj:
+                    slot = lo
             bond_slot[base + k] = slot
         if i == 0:
             rebuild[0] = 0
@@ -159,8 +160,8 @@ def contact_force_kernel(scalar, damage: bool, flags: bool, friction: bool):
         bond_slot: wp.array(dtype=wp.int32),
         count: wp.array(dtype=wp.int32),
         capacity: wp.int32,
-        alive: wp.array(dtype=wp.uint8),
-        plastic_stretch: wp.array(dtype=scalar),
+        alive: wp.array2d(dtype=wp.uint8),
+        plastic_stretch: wp.array2d(dtype=scalar),
         d_max: scalar,
         stiffness: scalar,
         mu: scalar,
@@ -179,10 +180,10 @@ def contact_force_kernel(scalar, damage: bool, flags: bool, friction: bool):
                 if wp.static(not damage):
                     continue
                 if wp.static(flags):
-                    if alive[b] != wp.uint8(0):
+                    if alive[b, i] != wp.uint8(0):
                         continue
                 else:
-                    if plastic_stretch[b] < scalar(BROKEN_BELOW):
+                    if plastic_stretch[b, i] < scalar(BROKEN_BELOW):
                         continue
             j = partner[base + k]
             xi = x0[j] - x_i
@@ -211,7 +212,7 @@ def build_pair_list(model: ModelArrays, state: StateArrays) -> None:
     wp.launch(gather, dim=m.n_points, inputs=[m.x0, state.u], outputs=[pl.positions, pl.built_at], device=m.device)
     pl.grid.build(pl.positions, pl.radius_m)
     wp.launch(fill, dim=m.n_points,
-              inputs=[pl.grid.id, pl.positions, pl.radius_m, pl.capacity, m.bond_partner, *m.strides, m.bond_count],
+              inputs=[pl.grid.id, pl.positions, pl.radius_m, pl.capacity, m.bond_partner, m.bond_count],
               outputs=[pl.partner, pl.bond_slot, pl.count, pl.needed, pl.rebuild, pl.builds], device=m.device)
 
 

@@ -38,28 +38,28 @@ def cell_shift(cell: wp.vec3i, offset: wp.vec4i):
 
 
 @wp.func
-def stencil_reverse(b: wp.int32, j: wp.int32, cell_j: wp.vec3i, number: wp.int32, reverse: wp.array(dtype=wp.int32),
-                    width: wp.int32, dims: wp.vec3i, class_step: wp.array(dtype=wp.int32), size: wp.int32,
+def stencil_reverse(k: wp.int32, i: wp.int32, cell_j: wp.vec3i, number: wp.int32, reverse: wp.array2d(dtype=wp.int32),
+                    dims: wp.vec3i, class_step: wp.array(dtype=wp.int32), size: wp.int32,
                     slot_of: wp.array(dtype=wp.int16), opposite: wp.array(dtype=wp.int32)):
-    """Point-major slot of bond (j, i), for bond (i, j) in slot b at stencil offset `number`: the
-    opposite offset's place in j's class."""
-    return j * width + wp.int32(slot_of[cell_class(cell_j, dims, class_step) * size + opposite[number]])
+    """The slot number at j of bond (j, i), for bond (i, j) in slot k of i at stencil offset
+    `number`: the opposite offset's place in j's class."""
+    return wp.int32(slot_of[cell_class(cell_j, dims, class_step) * size + opposite[number]])
 
 
 @wp.func
-def explicit_reverse(b: wp.int32, j: wp.int32, cell_j: wp.vec3i, number: wp.int32, reverse: wp.array(dtype=wp.int32),
-                     width: wp.int32, dims: wp.vec3i, class_step: wp.array(dtype=wp.int32), size: wp.int32,
+def explicit_reverse(k: wp.int32, i: wp.int32, cell_j: wp.vec3i, number: wp.int32, reverse: wp.array2d(dtype=wp.int32),
+                     dims: wp.vec3i, class_step: wp.array(dtype=wp.int32), size: wp.int32,
                      slot_of: wp.array(dtype=wp.int16), opposite: wp.array(dtype=wp.int32)):
-    """The slot of bond (j, i), stored per slot in the explicit layout."""
-    return reverse[b]
+    """The slot number at j of bond (j, i), stored per slot in the explicit layout."""
+    return reverse[k, i]
 
 
 @wp.kernel(enable_backward=False)
 def fill_partners(dims: wp.vec3i, size: wp.int32, offsets: wp.array(dtype=wp.vec4i), class_rows: wp.array(dtype=wp.int16),
-                  class_step: wp.array(dtype=wp.int32), bond_count: wp.array(dtype=wp.int32), slot_stride: wp.int32,
-                  point_stride: wp.int32, partner: wp.array(dtype=wp.int32)):
+                  class_step: wp.array(dtype=wp.int32), bond_count: wp.array(dtype=wp.int32),
+                  partner: wp.array2d(dtype=wp.int32)):
     """The explicit layout's partner of every slot, from the stencil (-1 past a point's count)."""
     i = wp.tid()
     row = cell_class(lattice_cell(i, dims), dims, class_step) * size
     for k in range(bond_count[i]):
-        partner[k * slot_stride + i * point_stride] = i + offsets[wp.int32(class_rows[row + k])][3]
+        partner[k, i] = i + offsets[wp.int32(class_rows[row + k])][3]

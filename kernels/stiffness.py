@@ -16,6 +16,7 @@ import functools
 import warp as wp
 
 from .short_range import BROKEN_BOND_CONTACT_FRACTION
+from .stencil import cell_class, lattice_cell
 from .types import ModelArrays, vec3_of
 
 
@@ -27,18 +28,37 @@ def micromodulus(c0: wp.float64, r0: wp.float64, inv_delta2: wp.float64, parabol
 
 
 @functools.cache
-def stiffness_kernels(scalar):
+def stiffness_kernels(scalar, stencil: bool = False):
+    """The two kernels; with `stencil` the partners come from the stencil's tables (no stored
+    partners: the estimate then needs no 4 B per bond beyond what the run keeps)."""
     vec3 = vec3_of(scalar)
+
+    @wp.func
+    def class_row(i: wp.int32, dims: wp.vec3i, size: wp.int32, class_step: wp.array(dtype=wp.int32)):
+        row = int(0)
+        if wp.static(stencil):
+            row = cell_class(lattice_cell(i, dims), dims, class_step) * size
+        return row
+
+    @wp.func
+    def partner_of(i: wp.int32, k: wp.int32, row: wp.int32, partner: wp.array2d(dtype=wp.int32),
+                   offsets: wp.array(dtype=wp.vec4i), class_rows: wp.array(dtype=wp.int16)):
+        if wp.static(stencil):
+            return i + offsets[wp.int32(class_rows[row + k])][3]
+        return partner[k, i]
 
     @wp.kernel(module="unique", enable_backward=False)
     def eq20_time_step(
         x0: wp.array(dtype=vec3),
-        partner: wp.array(dtype=wp.int32),
-        slot_stride: wp.int32,
-        point_stride: wp.int32,
+        partner: wp.array2d(dtype=wp.int32),
+        dims: wp.vec3i,
+        stencil_size: wp.int32,
+        offsets: wp.array(dtype=wp.vec4i),
+        class_rows: wp.array(dtype=wp.int16),
+        class_step: wp.array(dtype=wp.int32),
         bond_count: wp.array(dtype=wp.int32),
         corrected: wp.int32,
-        bond_factor: wp.array(dtype=scalar),
+        bond_factor: wp.array2d(dtype=scalar),
         c0: wp.float64,
         inv_delta2: wp.float64,
         parabolic: wp.int32,
@@ -48,26 +68,29 @@ def stiffness_kernels(scalar):
     ):
         i = wp.tid()
         total = wp.float64(0.0)
+        row = class_row(i, dims, stencil_size, class_step)
         for k in range(bond_count[i]):
-            b = k * slot_stride + i * point_stride
-            j = partner[b]
+            j = partner_of(i, k, row, partner, offsets, class_rows)
             r0 = wp.length(wp.vec3d(x0[j] - x0[i]))
             c = micromodulus(c0, r0, inv_delta2, parabolic)
             if corrected != 0:
-                c = c * wp.float64(bond_factor[b])
+                c = c * wp.float64(bond_factor[k, i])
             total += c / r0 * volume
         dt_out[i] = wp.sqrt(wp.float64(2.0) * density / total) if total > wp.float64(0.0) else wp.float64(1.0e30)
 
     @wp.kernel(module="unique", enable_backward=False)
     def stiffness_matvec(
         x0: wp.array(dtype=vec3),
-        partner: wp.array(dtype=wp.int32),
-        slot_stride: wp.int32,
-        point_stride: wp.int32,
+        partner: wp.array2d(dtype=wp.int32),
+        dims: wp.vec3i,
+        stencil_size: wp.int32,
+        offsets: wp.array(dtype=wp.vec4i),
+        class_rows: wp.array(dtype=wp.int16),
+        class_step: wp.array(dtype=wp.int32),
         bond_count: wp.array(dtype=wp.int32),
         held: wp.array(dtype=wp.int32),
         corrected: wp.int32,
-        bond_factor: wp.array(dtype=scalar),
+        bond_factor: wp.array2d(dtype=scalar),
         c0: wp.float64,
         inv_delta2: wp.float64,
         parabolic: wp.int32,
@@ -82,9 +105,9 @@ def stiffness_kernels(scalar):
         acc = wp.vec3d()
         if held[i] == 0:
             wi = w[i]
+            row = class_row(i, dims, stencil_size, class_step)
             for k in range(bond_count[i]):
-                b = k * slot_stride + i * point_stride
-                j = partner[b]
+                j = partner_of(i, k, row, partner, offsets, class_rows)
                 xi = wp.vec3d(x0[j] - x0[i])
                 r0 = wp.length(xi)
                 e = xi / r0
@@ -93,7 +116,7 @@ def stiffness_kernels(scalar):
                     wj = wp.vec3d(0.0)
                 C = micromodulus(c0, r0, inv_delta2, parabolic) / r0
                 if corrected != 0:
-                    C = C * wp.float64(bond_factor[b])
+                    C = C * wp.float64(bond_factor[k, i])
                 if r0 <= contact_reach:
                     C = wp.max(C, contact_C)
                 acc += (C * volume * wp.dot(e, wi - wj)) * e
@@ -129,15 +152,20 @@ def shift_basis(z: wp.array(dtype=wp.vec3d), inv_beta: wp.float64, q: wp.array(d
     q[i] = z[i] * inv_beta
 
 
+def _partners(model: ModelArrays) -> list:
+    """The stored partners and the stencil's tables (placeholders for the layout not in use)."""
+    return [model.partner_input, *model.layout_inputs[:5]]
+
+
 def _common(model: ModelArrays) -> list:
     return [int(model.bond_factor is not None), model.bond_factor, float(model.c0), float(model.inv_delta2), int(model.parabolic), float(model.volume_m3)]
 
 
 def eq20_time_steps(model: ModelArrays, out: wp.array) -> None:
     """out[i] <- Eq 20's bound at point i [s]."""
-    k, _ = stiffness_kernels(model.scalar)
+    k, _ = stiffness_kernels(model.scalar, model.stencil is not None)
     wp.launch(k, dim=model.n_points,
-              inputs=[model.x0, model.bond_partner, *model.strides, model.bond_count, *_common(model), float(model.density_kg_m3)],
+              inputs=[model.x0, *_partners(model), model.bond_count, *_common(model), float(model.density_kg_m3)],
               outputs=[out], device=model.device)
 
 
@@ -155,9 +183,9 @@ def contact_springs(model: ModelArrays) -> tuple[float, float]:
 
 def apply_stiffness(model: ModelArrays, held: wp.array, w: wp.array, out: wp.array) -> None:
     """out <- A w, the linearised bond stiffness over the mass [1/s^2], contact springs included."""
-    _, k = stiffness_kernels(model.scalar)
+    _, k = stiffness_kernels(model.scalar, model.stencil is not None)
     wp.launch(k, dim=model.n_points,
-              inputs=[model.x0, model.bond_partner, *model.strides, model.bond_count, held, *_common(model),
+              inputs=[model.x0, *_partners(model), model.bond_count, held, *_common(model),
                       1.0 / model.density_kg_m3, *contact_springs(model), w],
               outputs=[out], device=model.device)
 

@@ -34,9 +34,7 @@ def surface_kernels(scalar):
     @wp.kernel(module="unique", enable_backward=False)
     def axis_sums(
         x0: wp.array(dtype=vec3),
-        partner: wp.array(dtype=wp.int32),
-        slot_stride: wp.int32,
-        point_stride: wp.int32,
+        partner: wp.array2d(dtype=wp.int32),
         bond_count: wp.array(dtype=wp.int32),
         c0: wp.float64,
         inv_delta2: wp.float64,
@@ -46,7 +44,7 @@ def surface_kernels(scalar):
         i = wp.tid()
         total = wp.vec3d()
         for k in range(bond_count[i]):
-            j = partner[k * slot_stride + i * point_stride]
+            j = partner[k, i]
             xi = wp.vec3d(x0[j] - x0[i])
             r0 = wp.length(xi)
             sq = wp.cw_mul(xi, xi)
@@ -56,18 +54,15 @@ def surface_kernels(scalar):
     @wp.kernel(module="unique", enable_backward=False)
     def energy_factors(
         x0: wp.array(dtype=vec3),
-        partner: wp.array(dtype=wp.int32),
-        slot_stride: wp.int32,
-        point_stride: wp.int32,
+        partner: wp.array2d(dtype=wp.int32),
         bond_count: wp.array(dtype=wp.int32),
         axis_factor: wp.array(dtype=wp.vec3d),
-        factor: wp.array(dtype=scalar),
+        factor: wp.array2d(dtype=scalar),
     ):
         i = wp.tid()
         gi = axis_factor[i]
         for k in range(bond_count[i]):
-            b = k * slot_stride + i * point_stride
-            j = partner[b]
+            j = partner[k, i]
             xi = wp.vec3d(x0[j] - x0[i])
             n = xi / wp.length(xi)
             gj = axis_factor[j]
@@ -76,22 +71,19 @@ def surface_kernels(scalar):
             # The same bits from either end: n changes sign only, and a + b = b + a.
             g_i = wp.float64(1.0) / wp.sqrt(wp.dot(ni, ni))
             g_j = wp.float64(1.0) / wp.sqrt(wp.dot(nj, nj))
-            factor[b] = scalar(wp.float64(0.5) * (g_i + g_j))
+            factor[k, i] = scalar(wp.float64(0.5) * (g_i + g_j))
 
     @wp.kernel(module="unique", enable_backward=False)
     def volume_factors(
-        partner: wp.array(dtype=wp.int32),
-        slot_stride: wp.int32,
-        point_stride: wp.int32,
+        partner: wp.array2d(dtype=wp.int32),
         bond_count: wp.array(dtype=wp.int32),
         bulk_count: wp.float64,
-        factor: wp.array(dtype=scalar),
+        factor: wp.array2d(dtype=scalar),
     ):
         i = wp.tid()
         for k in range(bond_count[i]):
-            b = k * slot_stride + i * point_stride
-            j = partner[b]
-            factor[b] = scalar(wp.float64(2.0) * bulk_count / wp.float64(bond_count[i] + bond_count[j]))
+            j = partner[k, i]
+            factor[k, i] = scalar(wp.float64(2.0) * bulk_count / wp.float64(bond_count[i] + bond_count[j]))
 
     return axis_sums, energy_factors, volume_factors
 
@@ -101,7 +93,7 @@ def axis_energy_sums(model: ModelArrays, out: wp.array) -> None:
     m = model
     axis_sums, _, _ = surface_kernels(m.scalar)
     wp.launch(axis_sums, dim=m.n_points,
-              inputs=[m.x0, m.bond_partner, *m.strides, m.bond_count, float(m.c0), float(m.inv_delta2),
+              inputs=[m.x0, m.bond_partner, m.bond_count, float(m.c0), float(m.inv_delta2),
                       int(m.parabolic)], outputs=[out], device=m.device)
 
 
@@ -109,7 +101,7 @@ def energy_bond_factors(model: ModelArrays, axis_factor: wp.array, factor: wp.ar
     """factor[slot] <- (G_i(n) + G_j(n)) / 2 from the points' axis factors g (vec3d per point)."""
     m = model
     _, kernel, _ = surface_kernels(m.scalar)
-    wp.launch(kernel, dim=m.n_points, inputs=[m.x0, m.bond_partner, *m.strides, m.bond_count, axis_factor],
+    wp.launch(kernel, dim=m.n_points, inputs=[m.x0, m.bond_partner, m.bond_count, axis_factor],
               outputs=[factor], device=m.device)
 
 
@@ -117,5 +109,5 @@ def volume_bond_factors(model: ModelArrays, bulk_count: int, factor: wp.array) -
     """factor[slot] <- 2 N_bulk / (N_i + N_j), N a point's bond count (equal volumes)."""
     m = model
     _, _, kernel = surface_kernels(m.scalar)
-    wp.launch(kernel, dim=m.n_points, inputs=[m.bond_partner, *m.strides, m.bond_count, float(bulk_count)],
+    wp.launch(kernel, dim=m.n_points, inputs=[m.bond_partner, m.bond_count, float(bulk_count)],
               outputs=[factor], device=m.device)

@@ -75,10 +75,9 @@ class ModelArrays(Protocol):
     density_kg_m3: float
     point_mass_kg: float
     push_quantum_kg_m: float  # the contact sums' fixed-point quantum (kernels/fixed_point.py)
-    bond_partner: wp.array
+    bond_partner: wp.array  # int32 (max_bonds, n) (kernels/slots.py)
     bond_count: wp.array
     max_bonds: int
-    strides: list[int]  # [slot_stride, point_stride]
     c0: float
     inv_delta2: float
     parabolic: bool

@@ -50,9 +50,10 @@ def test_bytes_moved_per_step_follow_the_layout(device):
     assert bytes_per_step(stencil, lanes) == stencil.n_bonds * 4 + stencil.n_points * ((18 + 6 * lanes) * 4 + 4)
 
 
-def test_the_largest_block_is_bound_by_memory_or_by_32_bit_slots(monkeypatch):
+def test_the_largest_block_is_bound_by_memory_or_by_32_bit_strides(monkeypatch):
     """The capacity sweep's largest cube: the side whose estimate (warp_pd/memory.py) is within
-    90% of the free memory, and whose slots n x 122 stay within 2^31 - 1."""
+    90% of the free memory, and whose per-slot row of n x 8 B stays within a 32-bit stride; no
+    longer the 2^31 - 1 slots of flat arrays (122 slots a point: 260^3 points)."""
     import warp_pd.bench as bench
     import warp_pd.memory as memory
 
@@ -62,9 +63,13 @@ def test_the_largest_block_is_bound_by_memory_or_by_32_bit_slots(monkeypatch):
     assert bound == "memory" and fits(side, "explicit") and not fits(side + 1, "explicit")
     side_s, _ = bench.largest_block("float32", "stencil", "cpu")
     assert side_s > side and fits(side_s, "stencil") and not fits(side_s + 1, "stencil")
-    monkeypatch.setattr(memory, "free_bytes", lambda device: 80e9)
+    monkeypatch.setattr(memory, "free_bytes", lambda device: 80e9)  # an 80 GB card: memory binds
     side, bound = bench.largest_block("float32", "stencil", "cpu")
-    assert bound == "32-bit bond slots" and side**3 * 122 <= 2**31 - 1 < (side + 1) ** 3 * 122
+    on_card = lambda n: memory.estimate_bytes(block_scenario(n**3, "float32", layout="stencil"), "stencil") <= 72e9
+    assert bound == "memory" and side**3 * 122 > 2**31 - 1 and on_card(side) and not on_card(side + 1)
+    monkeypatch.setattr(memory, "free_bytes", lambda device: 1e15)
+    side, bound = bench.largest_block("float32", "stencil", "cpu")
+    assert bound == "32-bit array strides" and side**3 * 8 <= 2**31 - 1 < (side + 1) ** 3 * 8
 
 
 def test_automatic_bond_lanes(device):

@@ -43,7 +43,7 @@ def test_elastic_plastic_path(device):
             (-2.0 * sy, -0.5 * sy), (-1.5 * sy, 0.0), (0.0, 1.5 * sy), (0.9 * s0, 0.9 * s0 + 1.5 * sy)]
     for s, elastic in path:
         assert bond_force(sim, s) == pytest.approx(elastic, rel=1e-6, abs=1e-12), s
-    assert state.plastic_stretch.numpy()[0] == pytest.approx(-1.5 * sy, rel=1e-9)
+    assert state.plastic_stretch.numpy()[0, 0] == pytest.approx(-1.5 * sy, rel=1e-9)
 
 
 def test_tensile_failure_exactly_at_s0(device):

@@ -89,8 +89,7 @@ def test_a_cylinder_advancing_a_horizon_per_step_is_refused(tmp_path):
 
 def test_a_body_too_large_for_the_device_is_refused_before_allocating(monkeypatch):
     """The estimate (per bond slot 8 B of partner index and search scratch in the explicit
-    layout, 4 B of partners borrowed by the stencil's stability estimate, plus 4 B of plastic
-    stretch; per point 300 B) against the device's free memory: refused with both numbers
+    layout, none in the stencil, plus 4 B of plastic stretch; per point 300 B) against the device's free memory: refused with both numbers
     where even the stencil layout does not fit."""
     import warp_pd.memory as memory
     from warp_pd.errors import WarpPdError
@@ -99,9 +98,9 @@ def test_a_body_too_large_for_the_device_is_refused_before_allocating(monkeypatc
     cfg = load_scenario("ice_column").config
     assert memory.estimate_bytes(cfg) == 24_300 * 122 * (8 + 4) + 24_300 * 300  # m = 3: 122 bonds an interior point
     need = memory.estimate_bytes(cfg, "stencil")
-    assert need == 24_300 * 122 * (4 + 4) + 24_300 * 300
+    assert need == 24_300 * 122 * 4 + 24_300 * 300
     monkeypatch.setattr(memory, "free_bytes", lambda device: need)  # 90% of it is usable: too little
-    with pytest.raises(WarpPdError, match="need about 0.03 GB"):
+    with pytest.raises(WarpPdError, match="need about 0.02 GB"):
         build_model(cfg, "cpu")
 
 

@@ -21,7 +21,7 @@ def test_bond_list_equals_brute_force(device, m):
     count = model.bond_count.numpy()
     expected = brute_force_bonds(model.x0_host, model.horizon_m)
     for i in range(n):
-        mine = [int(partner[model.bond_slot(i, k)]) for k in range(count[i])]
+        mine = [int(partner[k, i]) for k in range(count[i])]
         assert mine == sorted(expected[i]), f"point {i}"
     assert model.n_bonds == sum(len(e) for e in expected)
     assert model.max_bonds == max(len(e) for e in expected)
@@ -35,8 +35,8 @@ def test_interior_point_has_full_horizon(device):
 
 def test_too_many_bond_slots_is_refused(device, monkeypatch):
     from warp_pd.errors import WarpPdError
-    from warp_pd.kernels import neighbors
+    from warp_pd.kernels import slots
 
-    monkeypatch.setattr(neighbors, "MAX_BOND_SLOTS", 1000)  # 6*5*4 points x 56 bonds > 1000
-    with pytest.raises(WarpPdError, match="32-bit bond indexing"):
+    monkeypatch.setattr(slots, "MAX_ROW_BYTES", 100)  # a row of 6*5*4 = 120 points x 8 B > 100 B
+    with pytest.raises(WarpPdError, match="Warp array stride"):
         build_model(make_scenario(), device)

@@ -12,20 +12,19 @@ from .conftest import make_scenario
 
 
 def _point_major(model):
-    return model.bond_partner.numpy().reshape(model.n_points, model.max_bonds), model.bond_count.numpy()
+    return model.bond_partner.numpy().T, model.bond_count.numpy()
 
 
 def test_reverse_slots_point_back():
     model = build_model(make_scenario(body={"points": [7, 5, 4]}), "cpu")
     partner, counts = _point_major(model)
-    rev = reverse_slots(partner, counts)
+    rev = reverse_slots(partner, counts)  # (n, max_bonds): the slot number at j of bond (j, i)
     width = model.max_bonds
     for i in range(model.n_points):
         for k in range(counts[i]):
-            b = i * width + k
-            r = rev[b]
-            assert r // width == partner[i, k] and partner.ravel()[r] == i and rev[r] == b
-    assert (rev[(np.arange(partner.size) % width) >= np.repeat(counts, width)] == -1).all()
+            j, kr = partner[i, k], rev[i, k]
+            assert partner[j, kr] == i and rev[j, kr] == k
+    assert (rev[np.arange(width)[None, :] >= counts[:, None]] == -1).all()
 
 
 @pytest.mark.parametrize("n,reach", [(10_648, 1_521), (97_336, 6_500), (24_300, 820), (9_300, 300), (120, 60), (5, 0),

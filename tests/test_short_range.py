@@ -194,7 +194,7 @@ def test_pair_list_holds_every_pair_within_its_radius(device):
         for k, j in enumerate(held):
             b = slots[i, k]
             bonded = np.linalg.norm(model.x0_host[j] - model.x0_host[i]) <= model.horizon_m * (1 + 1e-9)
-            assert (b >= 0) == bonded and (b < 0 or bonds[b] == j)
+            assert (b >= 0) == bonded and (b < 0 or bonds[b, i] == j)  # b: the slot number at i
 
 
 def test_stable_step_counts_the_contact_springs(device):

@@ -18,7 +18,7 @@ def dense_stiffness(model):
     A = np.zeros((3 * n, 3 * n))
     for i in range(n):
         for k in range(count[i]):
-            j = partner[model.bond_slot(i, k)]
+            j = partner[k, i]
             xi = x[j] - x[i]
             r0 = np.linalg.norm(xi)
             c = model.c0 * (1 - r0**2 * model.inv_delta2)

@@ -22,7 +22,7 @@ def test_stencil_partners_are_the_brute_force_bonds(shape, ratio):
     cfg = make_scenario(body={"points": list(shape), "horizon_ratio": ratio}, numerics={"bond_layout": "stencil"})
     model = build_model(cfg, "cpu")
     assert model.bond_layout == "stencil"
-    grid = model.bond_partner.numpy().reshape(model.n_points, model.max_bonds)  # made on the device; point-major
+    grid = model.bond_partner.numpy().T  # made on the device; point-major
     ref = brute_force_bonds(model.x0_host, model.horizon_m)
     for i, bonds in enumerate(ref):
         assert grid[i][grid[i] >= 0].tolist() == sorted(bonds)
@@ -35,7 +35,7 @@ def test_stencil_reverse_tables_point_back():
     cfg = make_scenario(body={"points": [9, 7, 3]}, numerics={"bond_layout": "stencil"})
     model = build_model(cfg, "cpu")
     st = model.stencil
-    grid = model.bond_partner.numpy().reshape(model.n_points, model.max_bonds)
+    grid = model.bond_partner.numpy().T
     S = st.size
     slot_of = st.slot_of.numpy().reshape(-1, S)
     opposite = st.opposite.numpy()
@@ -108,7 +108,7 @@ def test_explicit_partners_made_from_the_stencil_match_the_search(device):
         assert np.array_equal(partner.numpy(), explicit.bond_partner.numpy())
     assert stencil.explicit_partner is None  # given back
     assert np.array_equal(stencil.bond_partner.numpy(), explicit.bond_partner.numpy())  # kept once asked for
-    assert stencil.strides == explicit.strides
+    assert (stencil.slot_stride, stencil.point_stride) == (explicit.slot_stride, explicit.point_stride)
 
 
 def test_stencil_tables_are_small():
@@ -121,15 +121,17 @@ def test_stencil_tables_are_small():
 
 def test_auto_takes_the_stencil_where_only_it_fits(monkeypatch):
     """The estimate (warp_pd/memory.py): per bond slot 8 B of partner index and search scratch
-    in the explicit layout and 4 B of borrowed partners in the stencil, 4 B of plastic stretch
-    in both, 300 B per point. With free memory between the two, 'auto' builds the stencil;
-    below both, refused."""
+    in the explicit layout and none in the stencil (4 B of borrowed partners with a surface
+    correction), 4 B of plastic stretch in both, 300 B per point. With free memory between the
+    two, 'auto' builds the stencil; below both, refused."""
     import warp_pd.memory as memory
     from warp_pd.errors import WarpPdError
 
+    corrected = make_scenario(body={"points": [10, 8, 6], "surface_correction": "energy"})
+    assert memory.estimate_bytes(corrected, "explicit") - memory.estimate_bytes(corrected, "stencil") == 480 * 122 * 4
     cfg = make_scenario(body={"points": [10, 8, 6]})
     explicit, stencil = memory.estimate_bytes(cfg, "explicit"), memory.estimate_bytes(cfg, "stencil")
-    assert explicit - stencil == 480 * 122 * 4  # 122 bonds an interior point at m = 3
+    assert explicit - stencil == 480 * 122 * 8  # 122 bonds an interior point at m = 3
     monkeypatch.setattr(memory, "free_bytes", lambda device: 0.5 * (explicit + stencil) / 0.9)
     assert build_model(cfg, "cpu").bond_layout == "stencil"
     monkeypatch.setattr(memory, "free_bytes", lambda device: explicit / 0.9)
@@ -150,3 +152,22 @@ def test_the_stability_estimate_is_the_same_and_keeps_no_partners():
         steps[layout] = stable_steps(model, 40)
         assert (model.explicit_partner is None) == (layout == "stencil")
     assert steps["explicit"].sharp_s == steps["stencil"].sharp_s and steps["explicit"].eq20_s == steps["stencil"].eq20_s
+
+
+def test_the_stability_estimate_of_the_stencil_stores_no_partners(monkeypatch):
+    """The Lanczos estimate and Eq 20 read the stencil's tables: the same partners in the same
+    order as the stored ones, so the same float64 sums to the bit, and no 4 B per bond made."""
+    from warp_pd.model import Model
+    from warp_pd.stability import stable_steps
+
+    shape = {"points": [9, 8, 5]}
+    explicit = stable_steps(build_model(make_scenario(body=shape), "cpu"))
+    model = build_model(make_scenario(body=shape, numerics={"bond_layout": "stencil"}), "cpu")
+
+    def refuse(self):
+        raise AssertionError("the stencil's partners were made")
+
+    monkeypatch.setattr(Model, "bond_partner", property(refuse))
+    steps = stable_steps(model)
+    assert model.explicit_partner is None
+    assert (steps.sharp_s, steps.eq20_s) == (explicit.sharp_s, explicit.eq20_s)

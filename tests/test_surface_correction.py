@@ -26,8 +26,8 @@ def slots(model):
     count = model.bond_count.numpy()
     valid = np.arange(model.max_bonds)[None, :] < count[:, None]
     rows = np.repeat(np.arange(model.n_points), count)
-    partner = model.bond_partner.numpy().reshape(model.n_points, model.max_bonds)[valid]
-    factor = model.bond_factor.numpy().reshape(model.n_points, model.max_bonds)[valid]
+    partner = model.bond_partner.numpy().T[valid]
+    factor = model.bond_factor.numpy().T[valid]
     return rows, partner, factor
 
 
@@ -100,12 +100,12 @@ def test_corrections_stiffen_the_stable_step():
 @pytest.mark.skipif(len(DEVICES) < 2, reason="needs a CUDA device")
 @pytest.mark.parametrize("correction", ["volume", "energy"])
 def test_factors_are_the_same_on_cpu_and_cuda(correction):
-    # Computed on each device from the same lattice in float64 (the slot layouts differ: compare
+    # Computed on each device from the same lattice in float64 (the memory orders differ: compare
     # per bond).
     cpu = block([8, 7, 6], correction, "cpu")
     cuda = block([8, 7, 6], correction, DEVICES[1])
-    n, width = cuda.n_points, cuda.max_bonds
-    bond_major = cuda.bond_factor.numpy().reshape(width, n).T
+    width = cuda.max_bonds
+    bond_major = cuda.bond_factor.numpy().T  # (n, max_bonds), as the CPU's
     _, _, f_cpu = slots(cpu)
     count = cuda.bond_count.numpy()
     f_cuda = bond_major[np.arange(width)[None, :] < count[:, None]]

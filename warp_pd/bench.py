@@ -68,21 +68,26 @@ def bytes_per_step(model: Model, lanes: int) -> float:
     return float(bonds + points)
 
 
+def nbytes(a: wp.array) -> int:
+    """The bytes an array's entries take (a transposed view's `capacity` is not its size)."""
+    return a.size * wp.types.type_size_in_bytes(a.dtype)
+
+
 def stored_bytes(model: Model, state: State) -> tuple[float, float]:
     """(bytes of bond arrays per directed bond, bytes of every array per directed bond); the
     stencil's tables count with all arrays."""
-    bond = model.explicit_partner.capacity if model.explicit_partner is not None else 0
+    bond = nbytes(model.explicit_partner) if model.explicit_partner is not None else 0
     for arr in (state.bond_alive, state.plastic_stretch):
         if arr is not None:
-            bond += arr.capacity
-    total = sum(a.capacity for a in state.arrays().values())
+            bond += nbytes(arr)
+    total = sum(nbytes(a) for a in state.arrays().values())
     for name in ("x0", "explicit_partner", "bond_count", "bc_index", "bc_velocity", "bc_mask", "unbreakable"):
         a = getattr(model, name)
         if a is not None:
-            total += a.capacity
+            total += nbytes(a)
     if model.stencil is not None:
         tables = model.stencil.inputs + model.stencil.pair_inputs
-        total += sum(a.capacity for a in tables if isinstance(a, wp.array))
+        total += sum(nbytes(a) for a in tables if isinstance(a, wp.array))
     return bond / max(model.n_bonds, 1), total / max(model.n_bonds, 1)
 
 
@@ -155,19 +160,20 @@ def _bench_model(case: str, config: Scenario, device: str, model: Model, solver:
 
 def largest_block(precision: str, layout: str, device: str) -> tuple[int, str]:
     """(side, what binds it): the largest cube of the bench's blocks that the device holds in
-    `layout`, by the memory estimate (warp_pd/memory.py) and the 32-bit slot indexing."""
-    from .kernels.neighbors import MAX_BOND_SLOTS
-    from .memory import SHARE_OF_FREE, estimate_bytes, family_size, free_bytes
+    `layout`, by the memory estimate (warp_pd/memory.py) and the per-slot arrays' 32-bit row
+    stride (kernels/slots.py: n x 8 B)."""
+    from .kernels.slots import MAX_ROW_BYTES
+    from .memory import SHARE_OF_FREE, estimate_bytes, free_bytes
 
     free = free_bytes(device)
     usable = SHARE_OF_FREE * free if free is not None else math.inf
-    slots = MAX_BOND_SLOTS // family_size(3.0)
-    side_slots = int(round(slots ** (1 / 3))) + 1
-    while side_slots**3 > slots:
-        side_slots -= 1
-    lo, hi = 3, side_slots
+    points = MAX_ROW_BYTES // 8
+    side_points = int(round(points ** (1 / 3))) + 1
+    while side_points**3 > points:
+        side_points -= 1
+    lo, hi = 3, side_points
     if estimate_bytes(block_scenario(hi**3, precision, layout=layout), layout) <= usable:
-        return hi, "32-bit bond slots"
+        return hi, "32-bit array strides"
     while hi - lo > 1:  # estimate(lo) fits, estimate(hi) does not
         mid = (lo + hi) // 2
         if estimate_bytes(block_scenario(mid**3, precision, layout=layout), layout) <= usable:

@@ -38,8 +38,9 @@ def choose_bands(n: int, reach: int) -> tuple[int, int]:
 
 
 def reverse_slots(partner: np.ndarray, counts: np.ndarray) -> np.ndarray:
-    """For a point-major slot list (n x max_bonds, each row sorted, -1 past its count): the slot
-    of bond (j, i) for every slot of bond (i, j); -1 in unused slots. int32."""
+    """For a point-major slot list (n x max_bonds, each row sorted, -1 past its count): for the
+    slot k of i holding bond (i, j), the slot number k' at j of bond (j, i); -1 in unused slots.
+    (n, max_bonds) int32."""
     n, width = partner.shape
     valid = np.arange(width)[None, :] < counts[:, None]
     i = np.repeat(np.arange(n, dtype=np.int64), counts)
@@ -50,8 +51,8 @@ def reverse_slots(partner: np.ndarray, counts: np.ndarray) -> np.ndarray:
         raise ValueError("the bond list is not symmetric")
     slot_of = np.flatnonzero(valid.ravel())
     out = np.full(n * width, -1, dtype=np.int32)
-    out[slot_of] = slot_of[where]
-    return out
+    out[slot_of] = slot_of[where] % width
+    return out.reshape(n, width)
 
 
 def plan_pairs(partner: np.ndarray | None, counts: np.ndarray, threads: int, device, reach: int = 0) -> PairPlan:
@@ -78,11 +79,11 @@ def plan_pairs(partner: np.ndarray | None, counts: np.ndarray, threads: int, dev
                 launches.append(wp.array(order.astype(np.int32), dtype=wp.int32, device=device))
         phases.append(launches)
     if partner is None:
-        rev = lower = np.zeros(1, dtype=np.int32)
+        rev, lower = np.zeros((1, 1), dtype=np.int32), np.zeros(1, dtype=np.int32)
     else:
         rev = reverse_slots(partner, counts)
         lower = ((partner < np.arange(n)[:, None]) & valid).sum(axis=1).astype(np.int32)  # rows are sorted
-    rev = wp.array(rev, dtype=wp.int32, device=device)
+    rev = wp.array(rev, dtype=wp.int32, device=device).transpose()  # (max_bonds, n), point-major in memory
     return PairPlan(reverse=rev, first_upper=wp.array(lower, dtype=wp.int32, device=device), band_size=band_size,
                     n_bands=n_bands, phases=phases)
 # Threads a CUDA step should have in flight to hide the latency of the neighbour gathers, and
@@ -128,12 +129,12 @@ def plan_launches(model, numerics: Numerics) -> LaunchPlan:
     threads = numerics.cpu_threads or (os.cpu_count() or 1)
     common = {"lanes": lanes, "deterministic": numerics.deterministic}
     if evaluates_pairs(numerics, lanes, device):
-        n, width = m.n_points, max(m.max_bonds, 1)
+        n = m.n_points
         if m.stencil is not None:
             reach = int(m.stencil.offsets_host[:, 3].max(initial=0))
             plan = plan_pairs(None, m.bond_count.numpy(), threads, device, reach)
         else:
-            grid = m.bond_partner.numpy().reshape(n, width) if m.max_bonds else np.zeros((n, 1), np.int32)
+            grid = np.ascontiguousarray(m.bond_partner.numpy().T) if m.max_bonds else np.zeros((n, 1), np.int32)
             plan = plan_pairs(grid, m.bond_count.numpy(), threads, device)
         pool = ThreadPoolExecutor(max_workers=threads) if threads > 1 and plan.n_bands > 1 else None
         return LaunchPlan(partition_bounds=[0, n], pair_plan=plan, pool=pool,

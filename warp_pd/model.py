@@ -17,7 +17,8 @@ from .config import Scenario
 from .geometry import boundary_sets, lattice_points, start_center, unit
 from .errors import WarpPdError
 from .kernels.fixed_point import MAX_POINTS, push_quantum_kg_m
-from .kernels.neighbors import build_bond_list, check_slot_count, slot_strides
+from .kernels.neighbors import build_bond_list, slot_strides
+from .kernels.slots import check_slot_shape, from_storage, new_slot_array
 from .kernels.types import HELD_ELASTIC, SCALARS, UNBROKEN, vec3_of
 from .memory import choose_layout
 from .kernels.stencil import fill_partners
@@ -95,10 +96,10 @@ class Model:
     push_quantum_kg_m: float  # fixed-point quantum of the contact sums (kernels/fixed_point.py)
     x0: wp.array  # reference positions [m]
     x0_host: np.ndarray  # float64 copy [m]
-    explicit_partner: wp.array | None  # int32, slot k of point i at k * slot_stride + i * point_stride
+    explicit_partner: wp.array | None  # int32 (max_bonds, n): [k, i] the partner of slot k of point i (kernels/slots.py)
     stencil: Stencil | None  # the stencil layout's tables (partners from the index); None: explicit
-    slot_stride: int
-    point_stride: int
+    slot_stride: int  # memory order of the per-slot arrays: slot k of point i is entry
+    point_stride: int  # k * slot_stride + i * point_stride (bond-major on CUDA), as checkpoints store them
     bond_count: wp.array  # int32 per point
     max_bonds: int
     n_bonds: int  # directed bonds (each bond counted from both ends)
@@ -119,7 +120,7 @@ class Model:
     bc_mask: wp.array | None  # per boundary set: 1 for each prescribed velocity component, else 0
     held_host: np.ndarray  # bool per point, in a boundary set
     unbreakable: wp.array | None  # uint8 per point: 1 where bonds may not break (no-failure zones)
-    bond_factor: wp.array | None  # per bond slot, the surface correction's factor on c (None: off)
+    bond_factor: wp.array | None  # per bond slot (max_bonds, n), the surface correction's factor on c (None: off)
     cylinders: Cylinders
     probe_names: list[str]
     probe_index: wp.array  # int32 per probe: the watched point
@@ -138,8 +139,8 @@ class Model:
         series, the contact pair list); the bond forces never need it."""
         if self.explicit_partner is None:
             st = self.stencil
-            partner = wp.full(max(self.max_bonds * self.n_points, 1), -1, dtype=wp.int32, device=self.device)
-            wp.launch(fill_partners, dim=self.n_points, inputs=[*st.inputs[:5], self.bond_count, *self.strides],
+            partner = self.slot_array(wp.int32, -1)
+            wp.launch(fill_partners, dim=self.n_points, inputs=[*st.inputs[:5], self.bond_count],
                       outputs=[partner], device=self.device)
             self.explicit_partner = partner
         return self.explicit_partner
@@ -179,7 +180,7 @@ class Model:
             def one(dtype):
                 return wp.zeros(1, dtype=dtype, device=d)
 
-            self._unread = [one(wp.int32), wp.vec3i(1, 1, 1), 0, one(wp.vec4i), one(wp.int16), one(wp.int32),
+            self._unread = [wp.zeros((1, 1), dtype=wp.int32, device=d), wp.vec3i(1, 1, 1), 0, one(wp.vec4i), one(wp.int16), one(wp.int32),
                             one(self.vec3), one(wp.int32), one(wp.int16), one(wp.int32)]
         return self._unread
 
@@ -189,37 +190,22 @@ class Model:
         separate flag array."""
         return self.plastic and self.damage
 
-    def bond_slot(self, i, k):
-        """Index of slot k of point i in the bond arrays."""
-        return k * self.slot_stride + i * self.point_stride
-
-    @property
-    def strides(self) -> list[int]:
-        return [self.slot_stride, self.point_stride]
+    def slot_array(self, dtype, fill=0) -> wp.array:
+        """A new per-slot array, (max_bonds, n) in this device's memory order, filled with `fill`."""
+        return new_slot_array(self.max_bonds, self.n_points, dtype, self.device, fill)
 
     @property
     def bond_major(self) -> bool:
         """Slots stored bond-major (CUDA: k * n + i) rather than point-major (CPU)."""
         return self.slot_stride == self.n_points
 
-    def slot_grid(self, per_slot: np.ndarray) -> np.ndarray:
-        """A per-slot host array as (max_bonds, n_points) in this model's layout."""
-        return slots_as_grid(per_slot, self.max_bonds, self.n_points, self.bond_major)
+    def slot_grid(self, stored: np.ndarray) -> np.ndarray:
+        """Per-slot values flat in this model's memory order (a checkpoint's) as (max_bonds, n)."""
+        return from_storage(stored, self.max_bonds, self.n_points, self.bond_major)
 
     @property
     def vec3(self):
         return vec3_of(self.scalar)
-
-
-def slots_as_grid(per_slot: np.ndarray, max_bonds: int, n_points: int, bond_major: bool) -> np.ndarray:
-    """Per-slot values as (max_bonds, n_points), from either layout (a view where it can be)."""
-    flat = np.asarray(per_slot)[: max_bonds * n_points]
-    return flat.reshape(max_bonds, n_points) if bond_major else flat.reshape(n_points, max_bonds).T
-
-
-def grid_as_slots(grid: np.ndarray, bond_major: bool) -> np.ndarray:
-    """The inverse of slots_as_grid: (max_bonds, n_points) back to flat slots of a layout."""
-    return np.ascontiguousarray(grid if bond_major else grid.T).ravel()
 
 
 def micromodulus_scale(config: Scenario) -> float:
@@ -309,7 +295,7 @@ def build_model(config: Scenario, device: str, timings: dict | None = None) -> M
             counts = stencil.class_count_host[stencil.point_class_host]
             max_bonds = int(counts.max())
             slot_stride, point_stride = slot_strides(n, max_bonds, device)
-            check_slot_count(n, max_bonds)
+            check_slot_shape(n, max_bonds)
             count = wp.array(counts, dtype=wp.int32, device=device)
         else:
             partner, count, max_bonds, (slot_stride, point_stride) = build_bond_list(
@@ -363,6 +349,8 @@ def build_model(config: Scenario, device: str, timings: dict | None = None) -> M
         probe_index=wp.array(np.asarray(probe_idx, dtype=np.int32), dtype=wp.int32, device=device),
         probe_direction=wp.array(probe_dir, dtype=wp.vec3d, device=device),
     )
+    if body.surface_correction == "none":
+        return model
     # The factors are computed on the device from the bonds just built.
     with model.partners_for_a_while():
         factors = bond_factors(body.surface_correction, model, BOND_TOLERANCE)

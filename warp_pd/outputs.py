@@ -221,7 +221,7 @@ class Checkpoints(Operation):
         attrs = {"step": step, **self.attrs,
                  "snapshot_index": self.snapshots.writer.index if self.snapshots is not None else 0,
                  "wall_s": self.clock.total_s(), "written_at": _dt.datetime.now().isoformat(timespec="seconds")}
-        write_checkpoint(self.out, {k: a.numpy() for k, a in self.state.saved_arrays().items()}, attrs,
+        write_checkpoint(self.out, self.state.checkpoint_arrays(), attrs,
                          self.record.columns())
         self.saved += 1
 

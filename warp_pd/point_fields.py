@@ -13,11 +13,11 @@ from .state import State
 
 def mean_plastic_stretch(model: Model, state: State) -> np.ndarray:
     """Per point, the mean plastic stretch s_p of its intact bonds [-] (0 where none is left)."""
-    grid = model.slot_grid(state.plastic_stretch.numpy())
-    intact = np.arange(model.max_bonds)[:, None] < model.bond_count.numpy()[None, :]  # the point's own slots
+    grid = state.plastic_stretch.numpy()  # (max_bonds, n)
+    intact = np.arange(grid.shape[0])[:, None] < model.bond_count.numpy()[None, :]  # the point's own slots
     alive = state.intact()  # None for a material that cannot break
     if alive is not None:
-        intact &= model.slot_grid(alive)
+        intact &= alive
     total = np.where(intact, grid, 0.0).sum(axis=0, dtype=np.float64)
     return total / np.maximum(intact.sum(axis=0), 1)
 

@@ -178,10 +178,10 @@ class Run:
         for text in self.warnings:
             warn(text)
         arrays = fit_checkpoint(arrays, attrs, self.model, self.solver.plan, self.dt_s)
-        for name, arr in self.state.saved_arrays().items():
-            if name not in arrays or arrays[name].shape != arr.numpy().shape:
-                raise WarpPdError(f"the checkpoint's {name} does not fit this model; was the scenario changed?")
-            arr.assign(arrays[name])
+        try:
+            self.state.load_checkpoint_arrays(self.model, arrays)
+        except ValueError as err:
+            raise WarpPdError(f"the checkpoint's {err} does not fit this model; was the scenario changed?") from None
         start = int(attrs["step"])
         if not 0 <= start <= self.sched.n_steps:
             raise WarpPdError(f"the checkpoint's step {start} is outside this run's 0..{self.sched.n_steps}; "

@@ -76,9 +76,8 @@ def largest_eigenvalue(model: Model, iterations: int, seed: int = 0) -> tuple[fl
 def stable_steps(model: Model, iterations: int = 80) -> StableSteps:
     """The limits of `model`, the sharp one from at most `iterations` Lanczos iterations
     (numerics.stiffness_iterations)."""
-    with model.partners_for_a_while():
-        lam, change, it = largest_eigenvalue(model, iterations)
-        eq20 = eq20_bound(model)
+    lam, change, it = largest_eigenvalue(model, iterations)  # the stencil layout: partners from its tables
+    eq20 = eq20_bound(model)
     omega = math.sqrt(lam) if lam > 0 else 0.0
     b = model.cylinders
     sdof = 2.0 / math.sqrt(b.stiffness_N_m / b.mass_kg) if b.sdof_cylinder >= 0 else math.inf

@@ -15,8 +15,13 @@ import warp as wp
 from .kernels.launch import LaunchPlan, RecordedLaunches
 from .kernels.short_range import PairList, new_pair_list
 from .kernels.fixed_point import DAMAGE_ONE
+from .kernels.slots import clone_slots, from_storage, storage_order
 from .kernels.types import BROKEN_BELOW
+from .errors import WarpPdError
 from .model import Model
+
+
+SLOT_ARRAYS = ("bond_alive", "plastic_stretch")  # per bond slot, (max_bonds, n) (kernels/slots.py)
 
 
 @dataclass
@@ -24,8 +29,8 @@ class State:
     u: wp.array  # displacement at the current time level [m]
     v: wp.array  # velocity at the previous half step [m/s]
     acc: wp.array  # acceleration of the last force evaluation, in the plan's lanes of partial sums [m/s^2]
-    bond_alive: wp.array | None  # uint8 per bond slot, 1 while intact (damage without plasticity)
-    plastic_stretch: wp.array | None  # s_p per bond slot [-]; BROKEN_STRETCH marks a broken bond
+    bond_alive: wp.array | None  # uint8 per bond slot (max_bonds, n), 1 while intact (damage without plasticity)
+    plastic_stretch: wp.array | None  # s_p per bond slot (max_bonds, n) [-]; BROKEN_STRETCH marks a broken bond
     broken_count: wp.array | None  # broken bonds per point [-]
     broken_total: wp.array  # int64 per bond-force partition, directed bonds broken so far
     damage_sum: wp.array  # int64 per partition, sum over points of the damage index (Eq 9) in 2^-32
@@ -54,6 +59,23 @@ class State:
         (and whose lane count depends on the device)."""
         return {k: a for k, a in self.arrays().items() if k != "acc"}
 
+    def checkpoint_arrays(self) -> dict[str, np.ndarray]:
+        """Host copies of `saved_arrays`, the per-slot ones flat in their memory order
+        (kernels/slots.py: point-major where the array is a transposed view), as a checkpoint
+        stores them."""
+        return {k: storage_order(a.numpy(), not a.is_transposed) if k in SLOT_ARRAYS else a.numpy()
+                for k, a in self.saved_arrays().items()}
+
+    def load_checkpoint_arrays(self, model: Model, arrays: dict[str, np.ndarray]) -> None:
+        """The inverse of checkpoint_arrays; ValueError naming the first array that does not fit."""
+        for name, arr in self.saved_arrays().items():
+            host, shape = arrays.get(name), arr.numpy().shape  # numpy's shape: a vec3 array's is (n, 3)
+            if name in SLOT_ARRAYS and host is not None and host.size == arr.size:
+                host = from_storage(host, model.max_bonds, model.n_points, model.bond_major)
+            if host is None or host.shape != shape:
+                raise ValueError(name)
+            arr.assign(np.ascontiguousarray(host))
+
     def acceleration(self) -> np.ndarray:
         """The last force evaluation's acceleration per point, (n, 3) [m/s^2]: the lanes added."""
         lanes = self.acc.numpy().reshape(-1, self.u.shape[0], 3)
@@ -72,8 +94,8 @@ class State:
         return float(self.damage_sum.numpy().sum()) / DAMAGE_ONE
 
     def intact(self) -> np.ndarray | None:
-        """Per bond slot, True while the bond holds (host copy); None for an elastic material
-        that cannot break."""
+        """Per bond slot, (max_bonds, n), True while the bond holds (host copy); None for an
+        elastic material that cannot break."""
         if self.bond_alive is not None:
             return self.bond_alive.numpy() != 0
         if self.plastic_stretch is not None:
@@ -81,7 +103,7 @@ class State:
         return None
 
     def clone(self) -> "State":
-        copies = {name: wp.clone(a) for name, a in self.arrays().items()}
+        copies = {name: clone_slots(a) for name, a in self.arrays().items()}  # per-slot arrays keep their order
         own = [f.name for f in fields(self) if f.name not in ("pairs", "recorded_launches")]  # a clone records its own
         return State(**{name: copies.get(name) for name in own}, pairs=self.pairs)
 
@@ -99,15 +121,15 @@ def new_state(model: Model, plan: LaunchPlan, history_rows: int, history_columns
     counter slots (warp_pd/solver.py: Solver.new_state)."""
     d = model.device
     vec3 = model.vec3
-    n, slots = model.n_points, max(model.max_bonds * model.n_points, 1)
+    n = model.n_points
     nb = max(model.cylinders.count, 1)
     center = model.cylinders.center0.numpy() if model.cylinders.count else np.zeros((1, 3))
     return State(
         u=wp.zeros(n, dtype=vec3, device=d),
         v=wp.zeros(n, dtype=vec3, device=d),
         acc=wp.zeros(n * plan.lanes, dtype=vec3, device=d),
-        bond_alive=wp.ones(slots, dtype=wp.uint8, device=d) if model.damage and not model.broken_in_stretch else None,
-        plastic_stretch=wp.zeros(slots, dtype=model.scalar, device=d) if model.plastic else None,
+        bond_alive=model.slot_array(wp.uint8, 1) if model.damage and not model.broken_in_stretch else None,
+        plastic_stretch=model.slot_array(model.scalar, 0) if model.plastic else None,
         broken_count=wp.zeros(n, dtype=wp.int32, device=d) if model.damage else None,
         broken_total=wp.zeros(plan.partitions, dtype=wp.int64, device=d),
         damage_sum=wp.zeros(plan.partitions, dtype=wp.int64, device=d),
@@ -118,6 +140,16 @@ def new_state(model: Model, plan: LaunchPlan, history_rows: int, history_columns
         cylinder_push=wp.zeros(3 * nb, dtype=wp.int64, device=d),
         contacts=wp.zeros(nb, dtype=wp.int32, device=d),
         history=wp.zeros((max(history_rows, 1), history_columns), dtype=wp.float64, device=d),
-        pairs=(new_pair_list(n, model.scalar, model.short_range.list_radius_m, model.short_range.capacity, d)
-               if model.short_range is not None else None),
+        pairs=_pair_list(model),
     )
+
+
+def _pair_list(model: Model) -> PairList | None:
+    """The short-range contact's candidate list; None when the contact is off."""
+    if model.short_range is None:
+        return None
+    try:
+        return new_pair_list(model.n_points, model.scalar, model.short_range.list_radius_m,
+                             model.short_range.capacity, model.device)
+    except OverflowError as err:
+        raise WarpPdError(str(err)) from None

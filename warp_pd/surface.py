@@ -33,7 +33,7 @@ def bond_factors(mode: str, model, tolerance: float) -> wp.array | None:
     if mode == "none":
         return None
     m = model
-    factor = wp.ones(max(m.max_bonds * m.n_points, 1), dtype=m.scalar, device=m.device)
+    factor = m.slot_array(m.scalar, 1)
     if mode == "volume":
         volume_bond_factors(m, len(bulk_offsets(m.horizon_m / m.dx_m, tolerance)), factor)
         return factor

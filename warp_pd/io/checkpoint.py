@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import WarpPdError
 from ..kernels.fixed_point import DAMAGE_ONE
 from ..kernels.types import BROKEN_STRETCH
-from ..model import grid_as_slots, slots_as_grid
+from ..kernels.slots import from_storage, storage_order
 from .write_errors import reported_as
 
 if TYPE_CHECKING:
@@ -127,8 +127,8 @@ def rearrange_bond_slots(arrays: dict, saved: tuple[int, int], model: Model) -> 
     out = dict(arrays)
     for name in ("bond_alive", "plastic_stretch"):
         if name in out and out[name].size == m.max_bonds * m.n_points:
-            grid = slots_as_grid(out[name], m.max_bonds, m.n_points, bond_major=saved == (m.n_points, 1))
-            out[name] = grid_as_slots(grid, bond_major=m.slot_stride == m.n_points)
+            grid = from_storage(out[name], m.max_bonds, m.n_points, bond_major=saved == (m.n_points, 1))
+            out[name] = storage_order(grid, bond_major=m.slot_stride == m.n_points)
     return out
 
 
