@@ -51,7 +51,9 @@ def reverse_slots(partner: np.ndarray, counts: np.ndarray) -> np.ndarray:
         raise ValueError("the bond list is not symmetric")
     slot_of = np.flatnonzero(valid.ravel())
     out = np.full(n * width, -1, dtype=np.int32)
-    out[slot_of] = slot_of[where] % width
+    partner_slot = slot_of[where]
+    np.remainder(partner_slot, width, out=partner_slot)  # in place: no second int64 copy per slot
+    out[slot_of] = partner_slot
     return out.reshape(n, width)
 
 
