@@ -31,6 +31,36 @@ def position_func(vec3):
     return cell_position
 
 
+@functools.cache
+def partner_funcs(stencil: bool):
+    """(class_row, partner_of) for a one-off pass over the bonds in either layout: with the
+    stencil, slot k's partner from the tables (nothing stored); else the stored partner. The
+    row is a point's class row, found once per point (0 in the explicit layout)."""
+
+    @wp.func
+    def class_row(i: wp.int32, dims: wp.vec3i, size: wp.int32, class_step: wp.array(dtype=wp.int32)):
+        row = int(0)
+        if wp.static(stencil):
+            row = cell_class(lattice_cell(i, dims), dims, class_step) * size
+        return row
+
+    @wp.func
+    def partner_of(i: wp.int32, k: wp.int32, row: wp.int32, partner: wp.array2d(dtype=wp.int32),
+                   offsets: wp.array(dtype=wp.vec4i), class_rows: wp.array(dtype=wp.int16)):
+        if wp.static(stencil):
+            return i + offsets[wp.int32(class_rows[row + k])][3]
+        return partner[k, i]
+
+    return class_row, partner_of
+
+
+def partner_inputs(model) -> list:
+    """The launch arguments partner_funcs reads: the stored partners (a placeholder with the
+    stencil) and the stencil's dims, size, offsets, class rows and class steps (placeholders in
+    the explicit layout)."""
+    return [model.partner_input, *model.layout_inputs[:5]]
+
+
 @wp.func
 def cell_shift(cell: wp.vec3i, offset: wp.vec4i):
     """The cell at index-axis offset (offset[0], offset[1], offset[2]) from `cell`."""

@@ -16,7 +16,7 @@ import functools
 import warp as wp
 
 from .short_range import BROKEN_BOND_CONTACT_FRACTION
-from .stencil import cell_class, lattice_cell
+from .stencil import partner_funcs, partner_inputs
 from .types import ModelArrays, vec3_of
 
 
@@ -33,19 +33,7 @@ def stiffness_kernels(scalar, stencil: bool = False):
     partners: the estimate then needs no 4 B per bond beyond what the run keeps)."""
     vec3 = vec3_of(scalar)
 
-    @wp.func
-    def class_row(i: wp.int32, dims: wp.vec3i, size: wp.int32, class_step: wp.array(dtype=wp.int32)):
-        row = int(0)
-        if wp.static(stencil):
-            row = cell_class(lattice_cell(i, dims), dims, class_step) * size
-        return row
-
-    @wp.func
-    def partner_of(i: wp.int32, k: wp.int32, row: wp.int32, partner: wp.array2d(dtype=wp.int32),
-                   offsets: wp.array(dtype=wp.vec4i), class_rows: wp.array(dtype=wp.int16)):
-        if wp.static(stencil):
-            return i + offsets[wp.int32(class_rows[row + k])][3]
-        return partner[k, i]
+    class_row, partner_of = partner_funcs(stencil)
 
     @wp.kernel(module="unique", enable_backward=False)
     def eq20_time_step(
@@ -152,11 +140,6 @@ def shift_basis(z: wp.array(dtype=wp.vec3d), inv_beta: wp.float64, q: wp.array(d
     q[i] = z[i] * inv_beta
 
 
-def _partners(model: ModelArrays) -> list:
-    """The stored partners and the stencil's tables (placeholders for the layout not in use)."""
-    return [model.partner_input, *model.layout_inputs[:5]]
-
-
 def _common(model: ModelArrays) -> list:
     return [int(model.bond_factor is not None), model.bond_factor, float(model.c0), float(model.inv_delta2), int(model.parabolic), float(model.volume_m3)]
 
@@ -165,7 +148,7 @@ def eq20_time_steps(model: ModelArrays, out: wp.array) -> None:
     """out[i] <- Eq 20's bound at point i [s]."""
     k, _ = stiffness_kernels(model.scalar, model.stencil is not None)
     wp.launch(k, dim=model.n_points,
-              inputs=[model.x0, *_partners(model), model.bond_count, *_common(model), float(model.density_kg_m3)],
+              inputs=[model.x0, *partner_inputs(model), model.bond_count, *_common(model), float(model.density_kg_m3)],
               outputs=[out], device=model.device)
 
 
@@ -185,7 +168,7 @@ def apply_stiffness(model: ModelArrays, held: wp.array, w: wp.array, out: wp.arr
     """out <- A w, the linearised bond stiffness over the mass [1/s^2], contact springs included."""
     _, k = stiffness_kernels(model.scalar, model.stencil is not None)
     wp.launch(k, dim=model.n_points,
-              inputs=[model.x0, *_partners(model), model.bond_count, held, *_common(model),
+              inputs=[model.x0, *partner_inputs(model), model.bond_count, held, *_common(model),
                       1.0 / model.density_kg_m3, *contact_springs(model), w],
               outputs=[out], device=model.device)
 

@@ -23,18 +23,26 @@ import functools
 
 import warp as wp
 
+from .stencil import partner_funcs, partner_inputs
 from .stiffness import micromodulus
 from .types import ModelArrays, vec3_of
 
 
 @functools.cache
-def surface_kernels(scalar):
+def surface_kernels(scalar, stencil: bool = False):
+    """The three kernels; with `stencil` the partners come from the stencil's tables."""
     vec3 = vec3_of(scalar)
+    class_row, partner_of = partner_funcs(stencil)
 
     @wp.kernel(module="unique", enable_backward=False)
     def axis_sums(
         x0: wp.array(dtype=vec3),
         partner: wp.array2d(dtype=wp.int32),
+        dims: wp.vec3i,
+        stencil_size: wp.int32,
+        offsets: wp.array(dtype=wp.vec4i),
+        class_rows: wp.array(dtype=wp.int16),
+        class_step: wp.array(dtype=wp.int32),
         bond_count: wp.array(dtype=wp.int32),
         c0: wp.float64,
         inv_delta2: wp.float64,
@@ -43,8 +51,9 @@ def surface_kernels(scalar):
     ):
         i = wp.tid()
         total = wp.vec3d()
+        row = class_row(i, dims, stencil_size, class_step)
         for k in range(bond_count[i]):
-            j = partner[k, i]
+            j = partner_of(i, k, row, partner, offsets, class_rows)
             xi = wp.vec3d(x0[j] - x0[i])
             r0 = wp.length(xi)
             sq = wp.cw_mul(xi, xi)
@@ -55,14 +64,20 @@ def surface_kernels(scalar):
     def energy_factors(
         x0: wp.array(dtype=vec3),
         partner: wp.array2d(dtype=wp.int32),
+        dims: wp.vec3i,
+        stencil_size: wp.int32,
+        offsets: wp.array(dtype=wp.vec4i),
+        class_rows: wp.array(dtype=wp.int16),
+        class_step: wp.array(dtype=wp.int32),
         bond_count: wp.array(dtype=wp.int32),
         axis_factor: wp.array(dtype=wp.vec3d),
         factor: wp.array2d(dtype=scalar),
     ):
         i = wp.tid()
         gi = axis_factor[i]
+        row = class_row(i, dims, stencil_size, class_step)
         for k in range(bond_count[i]):
-            j = partner[k, i]
+            j = partner_of(i, k, row, partner, offsets, class_rows)
             xi = wp.vec3d(x0[j] - x0[i])
             n = xi / wp.length(xi)
             gj = axis_factor[j]
@@ -76,13 +91,19 @@ def surface_kernels(scalar):
     @wp.kernel(module="unique", enable_backward=False)
     def volume_factors(
         partner: wp.array2d(dtype=wp.int32),
+        dims: wp.vec3i,
+        stencil_size: wp.int32,
+        offsets: wp.array(dtype=wp.vec4i),
+        class_rows: wp.array(dtype=wp.int16),
+        class_step: wp.array(dtype=wp.int32),
         bond_count: wp.array(dtype=wp.int32),
         bulk_count: wp.float64,
         factor: wp.array2d(dtype=scalar),
     ):
         i = wp.tid()
+        row = class_row(i, dims, stencil_size, class_step)
         for k in range(bond_count[i]):
-            j = partner[k, i]
+            j = partner_of(i, k, row, partner, offsets, class_rows)
             factor[k, i] = scalar(wp.float64(2.0) * bulk_count / wp.float64(bond_count[i] + bond_count[j]))
 
     return axis_sums, energy_factors, volume_factors
@@ -91,23 +112,23 @@ def surface_kernels(scalar):
 def axis_energy_sums(model: ModelArrays, out: wp.array) -> None:
     """out[i] <- (S_x, S_y, S_z) of point i [N/m^5] (without V, common to all)."""
     m = model
-    axis_sums, _, _ = surface_kernels(m.scalar)
+    axis_sums, _, _ = surface_kernels(m.scalar, m.stencil is not None)
     wp.launch(axis_sums, dim=m.n_points,
-              inputs=[m.x0, m.bond_partner, m.bond_count, float(m.c0), float(m.inv_delta2),
+              inputs=[m.x0, *partner_inputs(m), m.bond_count, float(m.c0), float(m.inv_delta2),
                       int(m.parabolic)], outputs=[out], device=m.device)
 
 
 def energy_bond_factors(model: ModelArrays, axis_factor: wp.array, factor: wp.array) -> None:
     """factor[slot] <- (G_i(n) + G_j(n)) / 2 from the points' axis factors g (vec3d per point)."""
     m = model
-    _, kernel, _ = surface_kernels(m.scalar)
-    wp.launch(kernel, dim=m.n_points, inputs=[m.x0, m.bond_partner, m.bond_count, axis_factor],
+    _, kernel, _ = surface_kernels(m.scalar, m.stencil is not None)
+    wp.launch(kernel, dim=m.n_points, inputs=[m.x0, *partner_inputs(m), m.bond_count, axis_factor],
               outputs=[factor], device=m.device)
 
 
 def volume_bond_factors(model: ModelArrays, bulk_count: int, factor: wp.array) -> None:
     """factor[slot] <- 2 N_bulk / (N_i + N_j), N a point's bond count (equal volumes)."""
     m = model
-    _, _, kernel = surface_kernels(m.scalar)
-    wp.launch(kernel, dim=m.n_points, inputs=[m.bond_partner, m.bond_count, float(bulk_count)],
+    _, _, kernel = surface_kernels(m.scalar, m.stencil is not None)
+    wp.launch(kernel, dim=m.n_points, inputs=[*partner_inputs(m), m.bond_count, float(bulk_count)],
               outputs=[factor], device=m.device)

@@ -104,9 +104,6 @@ def test_explicit_partners_made_from_the_stencil_match_the_search(device):
     explicit = build_model(make_scenario(body={"points": [8, 6, 5]}, numerics={"bond_layout": "explicit"}), device)
     stencil = build_model(make_scenario(body={"points": [8, 6, 5]}, numerics={"bond_layout": "stencil"}), device)
     assert stencil.explicit_partner is None  # nothing stored until asked
-    with stencil.partners_for_a_while() as partner:
-        assert np.array_equal(partner.numpy(), explicit.bond_partner.numpy())
-    assert stencil.explicit_partner is None  # given back
     assert np.array_equal(stencil.bond_partner.numpy(), explicit.bond_partner.numpy())  # kept once asked for
     assert (stencil.slot_stride, stencil.point_stride) == (explicit.slot_stride, explicit.point_stride)
 
@@ -121,14 +118,14 @@ def test_stencil_tables_are_small():
 
 def test_auto_takes_the_stencil_where_only_it_fits(monkeypatch):
     """The estimate (warp_pd/memory.py): per bond slot 8 B of partner index and search scratch
-    in the explicit layout and none in the stencil (4 B of borrowed partners with a surface
-    correction), 4 B of plastic stretch in both, 300 B per point. With free memory between the
+    in the explicit layout and none in the stencil (with or without a surface correction),
+    4 B of plastic stretch in both, 300 B per point. With free memory between the
     two, 'auto' builds the stencil; below both, refused."""
     import warp_pd.memory as memory
     from warp_pd.errors import WarpPdError
 
     corrected = make_scenario(body={"points": [10, 8, 6], "surface_correction": "energy"})
-    assert memory.estimate_bytes(corrected, "explicit") - memory.estimate_bytes(corrected, "stencil") == 480 * 122 * 4
+    assert memory.estimate_bytes(corrected, "explicit") - memory.estimate_bytes(corrected, "stencil") == 480 * 122 * 8
     cfg = make_scenario(body={"points": [10, 8, 6]})
     explicit, stencil = memory.estimate_bytes(cfg, "explicit"), memory.estimate_bytes(cfg, "stencil")
     assert explicit - stencil == 480 * 122 * 8  # 122 bonds an interior point at m = 3
@@ -154,20 +151,25 @@ def test_the_stability_estimate_is_the_same_and_keeps_no_partners():
     assert steps["explicit"].sharp_s == steps["stencil"].sharp_s and steps["explicit"].eq20_s == steps["stencil"].eq20_s
 
 
-def test_the_stability_estimate_of_the_stencil_stores_no_partners(monkeypatch):
-    """The Lanczos estimate and Eq 20 read the stencil's tables: the same partners in the same
-    order as the stored ones, so the same float64 sums to the bit, and no 4 B per bond made."""
+@pytest.mark.parametrize("correction", ["none", "energy", "volume"])
+def test_the_stencil_builds_and_estimates_without_stored_partners(monkeypatch, correction):
+    """The surface factors, the Lanczos estimate and Eq 20 read the stencil's tables: the same
+    partners in the same order as the stored ones, so the same factors and float64 sums to the
+    bit, and no 4 B per bond made."""
     from warp_pd.model import Model
     from warp_pd.stability import stable_steps
 
-    shape = {"points": [9, 8, 5]}
-    explicit = stable_steps(build_model(make_scenario(body=shape), "cpu"))
-    model = build_model(make_scenario(body=shape, numerics={"bond_layout": "stencil"}), "cpu")
+    body = {"points": [9, 8, 5], "surface_correction": correction}
+    explicit_model = build_model(make_scenario(body=body), "cpu")
+    explicit = stable_steps(explicit_model)
 
     def refuse(self):
         raise AssertionError("the stencil's partners were made")
 
     monkeypatch.setattr(Model, "bond_partner", property(refuse))
+    model = build_model(make_scenario(body=body, numerics={"bond_layout": "stencil"}), "cpu")
     steps = stable_steps(model)
     assert model.explicit_partner is None
     assert (steps.sharp_s, steps.eq20_s) == (explicit.sharp_s, explicit.eq20_s)
+    if correction != "none":
+        assert np.array_equal(model.bond_factor.numpy(), explicit_model.bond_factor.numpy())

@@ -28,16 +28,15 @@ def family_size(horizon_ratio: float) -> int:
 def estimate_bytes(config: Scenario, layout: str = "explicit") -> int:
     """Peak memory of the model and state [bytes]: per bond slot, in the explicit layout, the
     partner index (4 B) and its neighbour search's scratch (4 B); in the stencil layout nothing
-    but, with a surface correction, the partners its factors borrow at the start (4 B, given
-    back before the first step; the stability estimate reads the stencil's tables); the plastic
-    stretch (4 or 8 B) where the material yields, a flag (1 B) where it breaks and does not
-    yield, the surface factor where on; per point POINT_BYTES."""
+    (its surface factors and stability estimate read the stencil's tables); the plastic stretch
+    (4 or 8 B) where the material yields, a flag (1 B) where it breaks and does not yield, the
+    surface factor where on; per point POINT_BYTES."""
     body, mat = config.body, config.material
     n = int(np.prod(body.shape))
     wide = config.numerics.precision == "float64"
     scalar = 8 if wide else 4
     corrected = body.surface_correction != "none"
-    per_bond = (8 if layout == "explicit" else 4 if corrected else 0) + (scalar if mat.plastic else 0)
+    per_bond = (8 if layout == "explicit" else 0) + (scalar if mat.plastic else 0)
     per_bond += (1 if mat.damage and not mat.plastic else 0) + (scalar if corrected else 0)
     return n * family_size(body.horizon_ratio) * per_bond + n * (POINT_BYTES_FP64 if wide else POINT_BYTES_FP32)
 
@@ -45,7 +44,7 @@ def estimate_bytes(config: Scenario, layout: str = "explicit") -> int:
 def choose_layout(config: Scenario, device: str) -> str:
     """numerics.bond_layout, with 'auto' resolved: the explicit layout (measured the faster on
     the CPU, docs/performance.md) where it fits the device, else the stencil, which needs
-    4-8 B less per bond at its peak and keeps no partners while it steps. Refuses a model that
+    8 B less per bond at its peak and keeps no partners while it steps. Refuses a model that
     fits in neither."""
     asked = config.numerics.bond_layout
     free = free_bytes(device)
@@ -56,7 +55,7 @@ def choose_layout(config: Scenario, device: str) -> str:
             return layout
     need = estimate_bytes(config, layouts[-1])
     n = int(np.prod(config.body.shape))
-    hint = "" if layouts[-1] == "stencil" else ", numerics.bond_layout = 'stencil' (4-8 B less per bond)"
+    hint = "" if layouts[-1] == "stencil" else ", numerics.bond_layout = 'stencil' (8 B less per bond)"
     raise WarpPdError(f"{config.body.name}: {n:,} points with {family_size(config.body.horizon_ratio)} bonds each "
                       f"need about {need / 1e9:,.2f} GB; {device} has {free / 1e9:,.2f} GB free. Use a coarser "
                       f"spacing, a smaller horizon_ratio, float32{hint}, or a larger device")

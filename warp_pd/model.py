@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import math
 import time
-from contextlib import contextmanager
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -136,7 +135,8 @@ class Model:
     def bond_partner(self) -> wp.array:
         """The partner of every slot, stored: the explicit layout's own array, or in the stencil
         layout one made on the device from the tables the first time something asks (the energy
-        series, the contact pair list); the bond forces never need it."""
+        series, the contact pair list); the bond forces, the stability estimate and the surface
+        factors never need it (kernels/stencil.py: partner_funcs)."""
         if self.explicit_partner is None:
             st = self.stencil
             partner = self.slot_array(wp.int32, -1)
@@ -144,17 +144,6 @@ class Model:
                       outputs=[partner], device=self.device)
             self.explicit_partner = partner
         return self.explicit_partner
-
-    @contextmanager
-    def partners_for_a_while(self):
-        """The stored partners for a one-off pass (the stability estimate, the surface factors),
-        given back afterwards in the stencil layout, so that its 4 B per bond are not kept."""
-        kept = self.explicit_partner is not None
-        try:
-            yield self.bond_partner
-        finally:
-            if not kept:
-                self.explicit_partner = None
 
     @property
     def partner_input(self) -> wp.array:
@@ -349,9 +338,5 @@ def build_model(config: Scenario, device: str, timings: dict | None = None) -> M
         probe_index=wp.array(np.asarray(probe_idx, dtype=np.int32), dtype=wp.int32, device=device),
         probe_direction=wp.array(probe_dir, dtype=wp.vec3d, device=device),
     )
-    if body.surface_correction == "none":
-        return model
-    # The factors are computed on the device from the bonds just built.
-    with model.partners_for_a_while():
-        factors = bond_factors(body.surface_correction, model, BOND_TOLERANCE)
-    return replace(model, bond_factor=factors)
+    # The factors are computed on the device from the bonds just built (the stencil's from its tables).
+    return replace(model, bond_factor=bond_factors(body.surface_correction, model, BOND_TOLERANCE))
