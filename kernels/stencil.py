@@ -31,34 +31,48 @@ def position_func(vec3):
     return cell_position
 
 
+@wp.struct
+class PartnerTables:
+    """Where a one-off pass over the bonds finds slot k's partner: the stored partners
+    (explicit layout; a placeholder with the stencil) or the stencil's tables (placeholders in
+    the explicit layout)."""
+
+    partner: wp.array2d(dtype=wp.int32)
+    dims: wp.vec3i
+    size: wp.int32
+    offsets: wp.array(dtype=wp.vec4i)
+    class_rows: wp.array(dtype=wp.int16)
+    class_step: wp.array(dtype=wp.int32)
+
+
 @functools.cache
 def partner_funcs(stencil: bool):
-    """(class_row, partner_of) for a one-off pass over the bonds in either layout: with the
-    stencil, slot k's partner from the tables (nothing stored); else the stored partner. The
-    row is a point's class row, found once per point (0 in the explicit layout)."""
+    """(class_row, partner_of) over PartnerTables in either layout: with the stencil, slot k's
+    partner from the tables (nothing stored); else the stored partner. The row is a point's
+    class row, found once per point (0 in the explicit layout)."""
 
     @wp.func
-    def class_row(i: wp.int32, dims: wp.vec3i, size: wp.int32, class_step: wp.array(dtype=wp.int32)):
+    def class_row(i: wp.int32, t: PartnerTables):
         row = int(0)
         if wp.static(stencil):
-            row = cell_class(lattice_cell(i, dims), dims, class_step) * size
+            row = cell_class(lattice_cell(i, t.dims), t.dims, t.class_step) * t.size
         return row
 
     @wp.func
-    def partner_of(i: wp.int32, k: wp.int32, row: wp.int32, partner: wp.array2d(dtype=wp.int32),
-                   offsets: wp.array(dtype=wp.vec4i), class_rows: wp.array(dtype=wp.int16)):
+    def partner_of(i: wp.int32, k: wp.int32, row: wp.int32, t: PartnerTables):
         if wp.static(stencil):
-            return i + offsets[wp.int32(class_rows[row + k])][3]
-        return partner[k, i]
+            return i + t.offsets[wp.int32(t.class_rows[row + k])][3]
+        return t.partner[k, i]
 
     return class_row, partner_of
 
 
-def partner_inputs(model) -> list:
-    """The launch arguments partner_funcs reads: the stored partners (a placeholder with the
-    stencil) and the stencil's dims, size, offsets, class rows and class steps (placeholders in
-    the explicit layout)."""
-    return [model.partner_input, *model.layout_inputs[:5]]
+def partner_tables(model) -> PartnerTables:
+    """The model's PartnerTables, as a launch argument."""
+    t = PartnerTables()
+    t.partner = model.partner_input
+    t.dims, t.size, t.offsets, t.class_rows, t.class_step = model.layout_inputs[:5]
+    return t
 
 
 @wp.func

@@ -16,7 +16,7 @@ import functools
 import warp as wp
 
 from .short_range import BROKEN_BOND_CONTACT_FRACTION
-from .stencil import partner_funcs, partner_inputs
+from .stencil import PartnerTables, partner_funcs, partner_tables
 from .types import ModelArrays, vec3_of
 
 
@@ -38,12 +38,7 @@ def stiffness_kernels(scalar, stencil: bool = False):
     @wp.kernel(module="unique", enable_backward=False)
     def eq20_time_step(
         x0: wp.array(dtype=vec3),
-        partner: wp.array2d(dtype=wp.int32),
-        dims: wp.vec3i,
-        stencil_size: wp.int32,
-        offsets: wp.array(dtype=wp.vec4i),
-        class_rows: wp.array(dtype=wp.int16),
-        class_step: wp.array(dtype=wp.int32),
+        tables: PartnerTables,
         bond_count: wp.array(dtype=wp.int32),
         corrected: wp.int32,
         bond_factor: wp.array2d(dtype=scalar),
@@ -56,9 +51,9 @@ def stiffness_kernels(scalar, stencil: bool = False):
     ):
         i = wp.tid()
         total = wp.float64(0.0)
-        row = class_row(i, dims, stencil_size, class_step)
+        row = class_row(i, tables)
         for k in range(bond_count[i]):
-            j = partner_of(i, k, row, partner, offsets, class_rows)
+            j = partner_of(i, k, row, tables)
             r0 = wp.length(wp.vec3d(x0[j] - x0[i]))
             c = micromodulus(c0, r0, inv_delta2, parabolic)
             if corrected != 0:
@@ -69,12 +64,7 @@ def stiffness_kernels(scalar, stencil: bool = False):
     @wp.kernel(module="unique", enable_backward=False)
     def stiffness_matvec(
         x0: wp.array(dtype=vec3),
-        partner: wp.array2d(dtype=wp.int32),
-        dims: wp.vec3i,
-        stencil_size: wp.int32,
-        offsets: wp.array(dtype=wp.vec4i),
-        class_rows: wp.array(dtype=wp.int16),
-        class_step: wp.array(dtype=wp.int32),
+        tables: PartnerTables,
         bond_count: wp.array(dtype=wp.int32),
         held: wp.array(dtype=wp.int32),
         corrected: wp.int32,
@@ -93,9 +83,9 @@ def stiffness_kernels(scalar, stencil: bool = False):
         acc = wp.vec3d()
         if held[i] == 0:
             wi = w[i]
-            row = class_row(i, dims, stencil_size, class_step)
+            row = class_row(i, tables)
             for k in range(bond_count[i]):
-                j = partner_of(i, k, row, partner, offsets, class_rows)
+                j = partner_of(i, k, row, tables)
                 xi = wp.vec3d(x0[j] - x0[i])
                 r0 = wp.length(xi)
                 e = xi / r0
@@ -148,7 +138,7 @@ def eq20_time_steps(model: ModelArrays, out: wp.array) -> None:
     """out[i] <- Eq 20's bound at point i [s]."""
     k, _ = stiffness_kernels(model.scalar, model.stencil is not None)
     wp.launch(k, dim=model.n_points,
-              inputs=[model.x0, *partner_inputs(model), model.bond_count, *_common(model), float(model.density_kg_m3)],
+              inputs=[model.x0, partner_tables(model), model.bond_count, *_common(model), float(model.density_kg_m3)],
               outputs=[out], device=model.device)
 
 
@@ -168,7 +158,7 @@ def apply_stiffness(model: ModelArrays, held: wp.array, w: wp.array, out: wp.arr
     """out <- A w, the linearised bond stiffness over the mass [1/s^2], contact springs included."""
     _, k = stiffness_kernels(model.scalar, model.stencil is not None)
     wp.launch(k, dim=model.n_points,
-              inputs=[model.x0, *partner_inputs(model), model.bond_count, held, *_common(model),
+              inputs=[model.x0, partner_tables(model), model.bond_count, held, *_common(model),
                       1.0 / model.density_kg_m3, *contact_springs(model), w],
               outputs=[out], device=model.device)
 

@@ -23,7 +23,7 @@ import functools
 
 import warp as wp
 
-from .stencil import partner_funcs, partner_inputs
+from .stencil import PartnerTables, partner_funcs, partner_tables
 from .stiffness import micromodulus
 from .types import ModelArrays, vec3_of
 
@@ -37,12 +37,7 @@ def surface_kernels(scalar, stencil: bool = False):
     @wp.kernel(module="unique", enable_backward=False)
     def axis_sums(
         x0: wp.array(dtype=vec3),
-        partner: wp.array2d(dtype=wp.int32),
-        dims: wp.vec3i,
-        stencil_size: wp.int32,
-        offsets: wp.array(dtype=wp.vec4i),
-        class_rows: wp.array(dtype=wp.int16),
-        class_step: wp.array(dtype=wp.int32),
+        tables: PartnerTables,
         bond_count: wp.array(dtype=wp.int32),
         c0: wp.float64,
         inv_delta2: wp.float64,
@@ -51,9 +46,9 @@ def surface_kernels(scalar, stencil: bool = False):
     ):
         i = wp.tid()
         total = wp.vec3d()
-        row = class_row(i, dims, stencil_size, class_step)
+        row = class_row(i, tables)
         for k in range(bond_count[i]):
-            j = partner_of(i, k, row, partner, offsets, class_rows)
+            j = partner_of(i, k, row, tables)
             xi = wp.vec3d(x0[j] - x0[i])
             r0 = wp.length(xi)
             sq = wp.cw_mul(xi, xi)
@@ -63,21 +58,16 @@ def surface_kernels(scalar, stencil: bool = False):
     @wp.kernel(module="unique", enable_backward=False)
     def energy_factors(
         x0: wp.array(dtype=vec3),
-        partner: wp.array2d(dtype=wp.int32),
-        dims: wp.vec3i,
-        stencil_size: wp.int32,
-        offsets: wp.array(dtype=wp.vec4i),
-        class_rows: wp.array(dtype=wp.int16),
-        class_step: wp.array(dtype=wp.int32),
+        tables: PartnerTables,
         bond_count: wp.array(dtype=wp.int32),
         axis_factor: wp.array(dtype=wp.vec3d),
         factor: wp.array2d(dtype=scalar),
     ):
         i = wp.tid()
         gi = axis_factor[i]
-        row = class_row(i, dims, stencil_size, class_step)
+        row = class_row(i, tables)
         for k in range(bond_count[i]):
-            j = partner_of(i, k, row, partner, offsets, class_rows)
+            j = partner_of(i, k, row, tables)
             xi = wp.vec3d(x0[j] - x0[i])
             n = xi / wp.length(xi)
             gj = axis_factor[j]
@@ -90,20 +80,15 @@ def surface_kernels(scalar, stencil: bool = False):
 
     @wp.kernel(module="unique", enable_backward=False)
     def volume_factors(
-        partner: wp.array2d(dtype=wp.int32),
-        dims: wp.vec3i,
-        stencil_size: wp.int32,
-        offsets: wp.array(dtype=wp.vec4i),
-        class_rows: wp.array(dtype=wp.int16),
-        class_step: wp.array(dtype=wp.int32),
+        tables: PartnerTables,
         bond_count: wp.array(dtype=wp.int32),
         bulk_count: wp.float64,
         factor: wp.array2d(dtype=scalar),
     ):
         i = wp.tid()
-        row = class_row(i, dims, stencil_size, class_step)
+        row = class_row(i, tables)
         for k in range(bond_count[i]):
-            j = partner_of(i, k, row, partner, offsets, class_rows)
+            j = partner_of(i, k, row, tables)
             factor[k, i] = scalar(wp.float64(2.0) * bulk_count / wp.float64(bond_count[i] + bond_count[j]))
 
     return axis_sums, energy_factors, volume_factors
@@ -114,7 +99,7 @@ def axis_energy_sums(model: ModelArrays, out: wp.array) -> None:
     m = model
     axis_sums, _, _ = surface_kernels(m.scalar, m.stencil is not None)
     wp.launch(axis_sums, dim=m.n_points,
-              inputs=[m.x0, *partner_inputs(m), m.bond_count, float(m.c0), float(m.inv_delta2),
+              inputs=[m.x0, partner_tables(m), m.bond_count, float(m.c0), float(m.inv_delta2),
                       int(m.parabolic)], outputs=[out], device=m.device)
 
 
@@ -122,7 +107,7 @@ def energy_bond_factors(model: ModelArrays, axis_factor: wp.array, factor: wp.ar
     """factor[slot] <- (G_i(n) + G_j(n)) / 2 from the points' axis factors g (vec3d per point)."""
     m = model
     _, kernel, _ = surface_kernels(m.scalar, m.stencil is not None)
-    wp.launch(kernel, dim=m.n_points, inputs=[m.x0, *partner_inputs(m), m.bond_count, axis_factor],
+    wp.launch(kernel, dim=m.n_points, inputs=[m.x0, partner_tables(m), m.bond_count, axis_factor],
               outputs=[factor], device=m.device)
 
 
@@ -130,5 +115,5 @@ def volume_bond_factors(model: ModelArrays, bulk_count: int, factor: wp.array) -
     """factor[slot] <- 2 N_bulk / (N_i + N_j), N a point's bond count (equal volumes)."""
     m = model
     _, _, kernel = surface_kernels(m.scalar, m.stencil is not None)
-    wp.launch(kernel, dim=m.n_points, inputs=[*partner_inputs(m), m.bond_count, float(bulk_count)],
+    wp.launch(kernel, dim=m.n_points, inputs=[partner_tables(m), m.bond_count, float(bulk_count)],
               outputs=[factor], device=m.device)
