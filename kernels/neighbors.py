@@ -7,7 +7,7 @@ the same on every device and run.
 
 import warp as wp
 
-from .slots import check_slot_shape, new_slot_array
+from .slots import bond_major, check_slot_shape, new_slot_array
 
 
 @wp.kernel(enable_backward=False)
@@ -61,7 +61,7 @@ def slot_strides(n_points: int, max_bonds: int, device) -> tuple[int, int]:
     where one thread walks one point's bonds after another, point-major (i * max_bonds + k):
     each point's bonds are one contiguous run.
     """
-    return (n_points, 1) if wp.get_device(device).is_cuda else (1, max_bonds)
+    return (n_points, 1) if bond_major(device) else (1, max_bonds)
 
 
 def build_bond_list(points64, delta, device):

@@ -53,6 +53,6 @@ def storage_order(grid: np.ndarray, bond_major: bool) -> np.ndarray:
 
 def from_storage(flat: np.ndarray, max_bonds: int, n_points: int, bond_major: bool) -> np.ndarray:
     """The inverse of storage_order: flat slots of a memory order as (max_bonds, n) (a view)."""
-    flat = np.asarray(flat).ravel()[: max(max_bonds, 1) * max(n_points, 1)]
     rows, cols = max(max_bonds, 1), max(n_points, 1)
+    flat = np.asarray(flat).ravel()[: rows * cols]
     return flat.reshape(rows, cols) if bond_major else flat.reshape(cols, rows).T

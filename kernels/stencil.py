@@ -98,12 +98,13 @@ def explicit_reverse(k: wp.int32, i: wp.int32, cell_j: wp.vec3i, number: wp.int3
     return reverse[k, i]
 
 
+stencil_class_row, stencil_partner_of = partner_funcs(True)
+
+
 @wp.kernel(enable_backward=False)
-def fill_partners(dims: wp.vec3i, size: wp.int32, offsets: wp.array(dtype=wp.vec4i), class_rows: wp.array(dtype=wp.int16),
-                  class_step: wp.array(dtype=wp.int32), bond_count: wp.array(dtype=wp.int32),
-                  partner: wp.array2d(dtype=wp.int32)):
+def fill_partners(tables: PartnerTables, bond_count: wp.array(dtype=wp.int32), partner: wp.array2d(dtype=wp.int32)):
     """The explicit layout's partner of every slot, from the stencil (-1 past a point's count)."""
     i = wp.tid()
-    row = cell_class(lattice_cell(i, dims), dims, class_step) * size
+    row = stencil_class_row(i, tables)
     for k in range(bond_count[i]):
-        partner[k, i] = i + offsets[wp.int32(class_rows[row + k])][3]
+        partner[k, i] = stencil_partner_of(i, k, row, tables)

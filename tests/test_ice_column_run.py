@@ -165,5 +165,5 @@ def test_plot_renders_the_damage_in_3d_or_says_why_not(runs, device):
     # clear of the time label and the scalar bar
     dark = [int((img[r * h + h // 4:r * h + 3 * h // 4, c * w + w // 4:c * w + 3 * w // 4].max(axis=2) < 0.3).sum())
             for r in range(2) for c in range(2)]
-    if crushed:
-        assert dark[3] > dark[0], (dark, crushed)
+    assert crushed > 0  # the run's ice breaks by 0.03 s (test_plot_writes_the_ice_figures)
+    assert dark[3] > dark[0], (dark, crushed)

@@ -21,13 +21,12 @@ PANEL_PX = (720, 560)  # one panel's size [pixels]
 TIMEOUT_S = 180.0  # the child's limit: a stuck GL context must not hang `warp-pd plot`
 
 
-def render(out: Path, snapshots_dir: Path, steps: list[str], body: str) -> Path:
+def render(out: Path, snapshots_dir: Path, steps: list[str], body: str) -> None:
     """Write OUT (PNG): one panel per multiblock snapshot `steps`, each the body's points coloured
     by damage (0..1) and every other block (the cylinders) in grey; the camera on the body's
     damaged zone (the whole body where nothing broke)."""
     import pyvista
 
-    pyvista.OFF_SCREEN = True
     blocks = [pyvista.read(snapshots_dir / s) for s in steps]
     rows = 1 if len(steps) <= 2 else 2
     cols = -(-len(steps) // rows)
@@ -49,7 +48,6 @@ def render(out: Path, snapshots_dir: Path, steps: list[str], body: str) -> Path:
         _camera(plotter, focus)
     plotter.screenshot(str(out))
     plotter.close()
-    return out
 
 
 def _focus(blocks, body: str) -> tuple[np.ndarray, float]:
@@ -69,7 +67,7 @@ def _camera(plotter, focus) -> None:
     direction = np.array([0.0, -np.cos(np.radians(55.0)), np.sin(np.radians(55.0))])
     plotter.camera.focal_point = tuple(centre)
     plotter.camera.position = tuple(centre + 1.6 * size * direction)
-    plotter.camera.up = (0.0, 0.0, 1.0) if abs(direction[2]) < 0.99 else (0.0, 1.0, 0.0)
+    plotter.camera.up = (0.0, 0.0, 1.0)
     plotter.camera.view_angle = 30.0
 
 

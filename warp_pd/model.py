@@ -17,10 +17,10 @@ from .geometry import boundary_sets, lattice_points, start_center, unit
 from .errors import WarpPdError
 from .kernels.fixed_point import MAX_POINTS, push_quantum_kg_m
 from .kernels.neighbors import build_bond_list, slot_strides
-from .kernels.slots import check_slot_shape, from_storage, new_slot_array
+from .kernels.slots import check_slot_shape, new_slot_array
 from .kernels.types import HELD_ELASTIC, SCALARS, UNBROKEN, vec3_of
 from .memory import choose_layout
-from .kernels.stencil import fill_partners
+from .kernels.stencil import fill_partners, partner_tables
 from .stencil import Stencil, build_stencil
 from .surface import bond_factors
 
@@ -138,9 +138,8 @@ class Model:
         series, the contact pair list); the bond forces, the stability estimate and the surface
         factors never need it (kernels/stencil.py: partner_funcs)."""
         if self.explicit_partner is None:
-            st = self.stencil
             partner = self.slot_array(wp.int32, -1)
-            wp.launch(fill_partners, dim=self.n_points, inputs=[*st.inputs[:5], self.bond_count],
+            wp.launch(fill_partners, dim=self.n_points, inputs=[partner_tables(self), self.bond_count],
                       outputs=[partner], device=self.device)
             self.explicit_partner = partner
         return self.explicit_partner
@@ -187,10 +186,6 @@ class Model:
     def bond_major(self) -> bool:
         """Slots stored bond-major (CUDA: k * n + i) rather than point-major (CPU)."""
         return self.slot_stride == self.n_points
-
-    def slot_grid(self, stored: np.ndarray) -> np.ndarray:
-        """Per-slot values flat in this model's memory order (a checkpoint's) as (max_bonds, n)."""
-        return from_storage(stored, self.max_bonds, self.n_points, self.bond_major)
 
     @property
     def vec3(self):

@@ -267,8 +267,7 @@ def _damage_render(figs: Figures, snapshots_dir: Path, body: str, steps: list[st
     """The same snapshots rendered in 3-D off-screen by pyvista (always PNG: a render is raster)."""
     from .damage_render import render_in_child
 
-    figs.out.mkdir(exist_ok=True)
-    path = figs.out / "damage_render.png"
+    path = figs.out / "damage_render.png"  # beside the top view, already saved there
     why = render_in_child(path, snapshots_dir, steps, body)
     if why is None:
         figs.written.append(path)

@@ -179,7 +179,7 @@ class Run:
             warn(text)
         arrays = fit_checkpoint(arrays, attrs, self.model, self.solver.plan, self.dt_s)
         try:
-            self.state.load_checkpoint_arrays(self.model, arrays)
+            self.state.load_checkpoint_arrays(arrays)
         except ValueError as err:
             raise WarpPdError(f"the checkpoint's {err} does not fit this model; was the scenario changed?") from None
         start = int(attrs["step"])

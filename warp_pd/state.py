@@ -24,6 +24,11 @@ from .model import Model
 SLOT_ARRAYS = ("bond_alive", "plastic_stretch")  # per bond slot, (max_bonds, n) (kernels/slots.py)
 
 
+def host_shape(a: wp.array) -> tuple:
+    """The shape of `a.numpy()` without the copy: a vec3 array of n is (n, 3)."""
+    return tuple(a.shape) + tuple(getattr(a.dtype, "_shape_", ()))
+
+
 @dataclass
 class State:
     u: wp.array  # displacement at the current time level [m]
@@ -66,13 +71,14 @@ class State:
         return {k: storage_order(a.numpy(), not a.is_transposed) if k in SLOT_ARRAYS else a.numpy()
                 for k, a in self.saved_arrays().items()}
 
-    def load_checkpoint_arrays(self, model: Model, arrays: dict[str, np.ndarray]) -> None:
-        """The inverse of checkpoint_arrays; ValueError naming the first array that does not fit."""
+    def load_checkpoint_arrays(self, arrays: dict[str, np.ndarray]) -> None:
+        """The inverse of checkpoint_arrays (per-slot arrays flat in this state's memory order);
+        ValueError naming the first array that does not fit."""
         for name, arr in self.saved_arrays().items():
-            host, shape = arrays.get(name), arr.numpy().shape  # numpy's shape: a vec3 array's is (n, 3)
+            host = arrays.get(name)
             if name in SLOT_ARRAYS and host is not None and host.size == arr.size:
-                host = from_storage(host, model.max_bonds, model.n_points, model.bond_major)
-            if host is None or host.shape != shape:
+                host = from_storage(host, *arr.shape, bond_major=not arr.is_transposed)
+            if host is None or host.shape != host_shape(arr):
                 raise ValueError(name)
             arr.assign(np.ascontiguousarray(host))
 
