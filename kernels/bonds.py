@@ -25,10 +25,12 @@ import functools
 
 import warp as wp
 
+from .finish import last_to_finish
+from .fixed_point import damage_quanta
 from .launch import LaunchPlan, launch, launch_together
 from .pairs import pair_force_kernel
-from .fixed_point import damage_quanta
 from .stencil import cell_class, cell_shift, lattice_cell, position_func
+from .structure import Structures, advance_func, structures_of
 from .types import BROKEN_BELOW, BROKEN_STRETCH, ModelArrays, StateArrays, held_elastic, vec3_of
 
 
@@ -40,8 +42,11 @@ UNROLL = 2
 @functools.cache
 def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, breaks_in_compression: bool,
                       protected_points: bool, unroll: int = UNROLL,
-                      capped: bool = False, corrected: bool = False, stencil: bool = False):
+                      capped: bool = False, corrected: bool = False, stencil: bool = False, tail: bool = False):
+    """With `tail`, the thread that finishes last then runs the structures' update
+    (kernels/structure.py), which needs the whole launch's broken-bond counts: one launch."""
     vec3 = vec3_of(scalar)
+    advance_structures = advance_func(scalar)
     cell_position = position_func(vec3)
     in_stretch = plastic and damage  # broken bonds marked in the plastic stretch, no flag array
     capped = capped and damage  # broken bonds still push in compression (material.broken_bond_compression)
@@ -81,6 +86,10 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         broken: wp.array(dtype=wp.int32),
         broken_total: wp.array(dtype=wp.int64),
         damage_sum: wp.array(dtype=wp.int64),
+        structures: Structures,
+        dt64: wp.float64,
+        every: wp.int32,
+        threads: wp.int32,
     ):
         t = wp.tid()
         lane = t / points_here  # consecutive threads: consecutive points, one lane
@@ -185,13 +194,26 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                 wp.atomic_add(broken, i, newly)  # lanes of one point may meet here
                 wp.atomic_add(broken_total, slot, wp.int64(newly))
                 wp.atomic_add(damage_sum, slot, damage_quanta(newly, count))  # fixed point: any order
+        if wp.static(tail):
+            if last_to_finish(structures.finished, threads) != 0:
+                advance_structures(structures, u, dt64, every, 1)
 
     return bond_forces
 
 
-def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -> None:
+_NO_STRUCTURES = Structures()  # the argument of a launch without the tail (never read)
+
+
+def takes_tail(plan: LaunchPlan) -> bool:
+    """Whether the bond forces are one launch, which the structures' update can end."""
+    return plan.pair_plan is None and len(plan.partition_bounds) == 2
+
+
+def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
+                     tail: tuple[float, int] | None = None) -> None:
     """acc <- sum_j f(eta, xi) V_j / rho for every point, in `plan.lanes` partial sums;
-    breaks and yields bonds in place.
+    breaks and yields bonds in place. With `tail` = (dt [s], every), where `takes_tail(plan)`,
+    the same launch then commits the structures' update (kernels/structure.py: advance).
 
     On the CPU, Warp runs a launch on one thread but releases the GIL meanwhile. By default
     each bond is evaluated once, in bands of points shared by the threads (kernels/pairs.py);
@@ -205,7 +227,12 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -
         return
     kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
                                m.unbreakable is not None, capped=m.broken_bonds_push,
-                               corrected=m.bond_factor is not None, stencil=m.stencil is not None)
+                               corrected=m.bond_factor is not None, stencil=m.stencil is not None,
+                               tail=tail is not None)
+    if tail is not None and not takes_tail(plan):
+        raise ValueError("the structures' update can end only a bond-force step of one launch")
+    dt_s, every = tail or (0.0, 1)
+    structures = structures_of(m, state) if tail is not None else _NO_STRUCTURES
     inputs = [m.x0, state.u, m.partner_input, m.bond_count, *m.layout_inputs, state.bond_alive,
               state.plastic_stretch, m.unbreakable, m.bond_factor, m.c0, m.inv_delta2, m.volume_m3,
               1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield, m.s_cap]
@@ -214,7 +241,9 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -
 
     def launch_range(part):
         lo, hi = bounds[part], bounds[part + 1]
-        launch(kernel, (hi - lo) * plan.lanes, inputs + [lo, hi - lo, plan.lanes, part], outputs, m.device, state)
+        threads = (hi - lo) * plan.lanes
+        launch(kernel, threads, inputs + [lo, hi - lo, plan.lanes, part],
+               outputs + [structures, float(dt_s), int(every), threads], m.device, state)
 
     launch_together(plan.pool, launch_range, range(len(bounds) - 1))
 

@@ -47,7 +47,7 @@ def launch_together(pool: ThreadPoolExecutor | None, launch, items) -> None:
         future.result()
 
 
-_VALUES = (int, float, bool)  # argument types keyed by value; arrays by identity, the rest by str()
+_VALUES = (int, float, bool)  # argument types keyed by value; arrays and structs by identity, the rest by str()
 
 
 class RecordedLaunches:
@@ -67,7 +67,8 @@ class RecordedLaunches:
     def launch(self, kernel, dim: int, inputs: list, outputs: list, device: str) -> None:
         args = [*inputs, *outputs]
         # A kernel takes an array or a value at each position, so ids and values cannot collide.
-        key = (kernel, dim, *(a if type(a) in _VALUES else id(a) if isinstance(a, wp.array) else str(a) for a in args))
+        key = (kernel, dim, *(a if type(a) in _VALUES else id(a) if isinstance(a, wp.array) or wp.types.is_struct(a)
+                                               else str(a) for a in args))
         with self.lock:  # recording is not safe from two threads at once
             entry = self.entries.get(key)
             if entry is None:

@@ -120,3 +120,4 @@ class StateArrays(Protocol):
     history: wp.array
     pairs: object | None  # kernels.short_range.PairList
     recorded_launches: object  # kernels.launch.RecordedLaunches: the CPU step's launches, replayed
+    structures: object | None  # kernels.structure.Structures pointing at this state's arrays, once made

@@ -47,31 +47,44 @@ def test_relocation_and_momentum_force(device, axis):
         assert force[0] >= 0.0  # the body pushes the cylinder back along +x
 
 
-def test_fused_step_gives_the_separate_kernels_series(device):
-    """The integrator and the relocation in one kernel do each point's arithmetic in the same
-    order as two launches: the same series, bit for bit on the CPU (on CUDA to round-off of
-    float32: 1e-6 of the largest value, should the compiler fuse across the former boundary)."""
-    from warp_pd.solver import Solver
+@pytest.mark.parametrize("short_range", [False, True])
+def test_fused_step_gives_the_separate_kernels_series(device, short_range):
+    """Fused, the structures' update runs at the end of the bond-force launch (its last thread
+    to finish, kernels/finish.py) and each point is integrated and relocated in one kernel: two
+    kernels a step on CUDA, counted in the captured graph (two more with the short-range contact),
+    against four launched apart. Both do each value's arithmetic in the same order: the
+    same series, bit for bit on the CPU (on CUDA to round-off of float32: 1e-6 of the largest
+    value, should the compiler fuse across a former boundary). The CPU takes the directed
+    kernel, its bond forces one launch for so small a body."""
+    from warp_pd.kernels.structure import RowLayout
+    from warp_pd.solver import Solver, Stepper
 
     cfg = make_scenario(
         body={"points": [10, 6, 3]}, time={"dt_s": 1e-5, "duration_s": 3e-3},
         cylinders={"pin": {"diameter_m": 0.4, "axis": [0.0, 0.0, 1.0], "center_m": [1.16, 0.25, 0.0],
                            "speed_m_s": 20.0, "direction": [-1.0, 0.0, 0.0],
                            "sdof": {"mass_kg": 50.0, "stiffness_N_m": 1e6, "damping_ratio": 0.05}}},
-        boundary={"fixed_faces": ["x-"]})
+        boundary={"fixed_faces": ["x-"]}, numerics={"bond_evaluation": "directed"},
+        contact={"short_range": short_range})
     sim = Sim(cfg, device)
     runs = []
     for fused in (True, False):
         with Solver(sim.model, cfg.numerics, 1, fused=fused) as solver:
+            assert solver.update_in_bond_launch == fused
             state = solver.new_state(history_rows=300)
-            for _ in range(300):
-                solver.step(state, cfg.time.dt_s)
-            runs.append((state.history.numpy().copy(), state.u.numpy().copy(), state.broken_total.numpy().sum()))
-    (h1, u1, b1), (h2, u2, b2) = runs
-    from warp_pd.kernels.structure import RowLayout
-
+            stepper = Stepper(solver, state, cfg.time.dt_s, block=100)
+            stepper.run(300)
+            if stepper.use_graph:
+                # bond forces [+ update], point update [+ relocation apart]; the short-range contact
+                # adds its forces and its skin check (the list's rebuild is a conditional node)
+                per_step = (2 if fused else 4) + (2 if short_range else 0)
+                assert stepper.kernels_per_step() in (None, per_step)  # None: no driver to count them
+            runs.append((state.history.numpy().copy(), state.u.numpy().copy(), state.broken_total.numpy().sum(),
+                         int(state.step.numpy()[0])))
+    (h1, u1, b1, n1), (h2, u2, b2, n2) = runs
     force, oscillator = h1[:, RowLayout(1, 0).force(0)], h1[:, RowLayout.U]
     assert np.abs(force).max() > 0 and np.abs(oscillator).max() > 0 and b1 > 0  # pushed, moved, broke bonds
+    assert n1 == n2 == 300 and np.array_equal(h1[:, RowLayout.TIME], np.arange(300) * cfg.time.dt_s)
     if device == "cpu":
         assert np.array_equal(h1, h2) and np.array_equal(u1, u2) and b1 == b2
     else:

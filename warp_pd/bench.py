@@ -145,6 +145,7 @@ def _bench_model(case: str, config: Scenario, device: str, model: Model, solver:
                               else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024),
         "broken_fraction": (float(state.broken_total.numpy().sum()) / model.n_bonds if model.damage else 0.0),
         "finite": bool(np.isfinite(state.u.numpy()).all()),
+        "kernels_per_step": stepper.kernels_per_step(),  # the CUDA graph's kernel nodes; None on the CPU
     }
     if is_cuda:
         moved = bytes_per_step(model, solver.plan.lanes)
@@ -242,7 +243,7 @@ def _precision_ratios(records: list[dict]) -> None:
 
 
 HEADER = (f"{'engine':<10}{'case':<12}{'prec':<8}{'layout':<9}{'lanes':>5}{'points':>11}{'bonds':>14}{'b/pt':>6}{'nbr s':>8}"
-          f"{'warm s':>8}{'ms/step':>10}{'G bond/s':>10}{'sim s/s':>9}{'B/bond':>8}{'peak MB':>9}{'BW frac':>8}")
+          f"{'warm s':>8}{'ms/step':>10}{'G bond/s':>10}{'sim s/s':>9}{'B/bond':>8}{'peak MB':>9}{'BW frac':>8}{'kern/st':>8}")
 
 
 def format_record(r: dict) -> str:
@@ -253,4 +254,9 @@ def format_record(r: dict) -> str:
             f"{r.get('neighbor_build_s', math.nan):>8.3f}"
             f"{r.get('warmup_s', math.nan):>8.2f}{r['step_s'] * 1e3:>10.4g}{r['bond_updates_per_s'] / 1e9:>10.3f}"
             f"{r.get('simulated_s_per_wall_s', math.nan):>9.3g}{r.get('bytes_per_bond_all_arrays', math.nan):>8.2f}"
-            f"{r.get('peak_memory_bytes', 0) / 2**20:>9.0f}{(bw if bw is not None else math.nan):>8.3f}")
+            f"{r.get('peak_memory_bytes', 0) / 2**20:>9.0f}{(bw if bw is not None else math.nan):>8.3f}"
+            f"{_or_nan(r.get('kernels_per_step')):>8.3g}")
+
+
+def _or_nan(x: float | None) -> float:
+    return math.nan if x is None else x

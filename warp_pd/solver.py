@@ -4,6 +4,7 @@ is not involved between outputs."""
 
 from __future__ import annotations
 
+import ctypes
 import time
 import weakref
 from typing import Protocol, Sequence
@@ -11,7 +12,7 @@ from typing import Protocol, Sequence
 import warp as wp
 
 from .config import Numerics
-from .kernels.bonds import eval_bond_forces
+from .kernels.bonds import eval_bond_forces, takes_tail
 from .kernels.integrate import integrate, relocate_into_cylinders
 from .kernels.launch import LaunchPlan
 from .kernels.short_range import check_skin, eval_contact_forces, update_pair_list
@@ -40,7 +41,13 @@ class Solver:
 
     `record_every`: a series row every this many steps; `device_columns`: outputs that fill
     extra columns of each row on the device; `fused` False launches the integrator and the
-    relocation contact apart (the same arithmetic: for comparing).
+    relocation contact apart, and the structures' update apart from the bond forces (the same
+    arithmetic: for comparing).
+
+    Fused, a step on CUDA is two kernels: the bond forces, whose last thread to finish updates
+    the structures (kernels/finish.py), then each point integrated and relocated out of the
+    cylinders. The update stays a launch of its own where outputs fill columns of the row in
+    between, and where the bond forces take several launches (the CPU's threads).
     """
 
     def __init__(self, model: Model, numerics: Numerics | None = None, record_every: int = 1,
@@ -48,6 +55,8 @@ class Solver:
         self.model = model
         self.fused = fused  # integrator and relocation contact in one kernel (kernels/integrate.py)
         self.plan: LaunchPlan = plan_launches(model, numerics or Numerics())
+        # the structures' update at the end of the bond-force launch (kernels/bonds.py: tail)
+        self.update_in_bond_launch = fused and takes_tail(self.plan) and not device_columns
         weakref.finalize(self, self.plan.close)  # the pool goes with the solver even without close()
         self.record_every = record_every
         self.device_columns = list(device_columns)
@@ -87,12 +96,14 @@ class Solver:
         contact = m.short_range is not None
         if contact:
             update_pair_list(m, state)  # only where a point has moved half the skin since the last build
-        eval_bond_forces(m, state, plan)  # a(n) from u(n); bonds break and yield
+        tail = (dt_s, self.record_every) if commit and self.update_in_bond_launch else None
+        eval_bond_forces(m, state, plan, tail)  # a(n) from u(n); bonds break and yield; with tail, as below
         if contact:
             eval_contact_forces(m, state, plan, dt_s)  # a(n) += contact between points without a bond
         for output, first in zip(self.device_columns, self._first_columns):
             output.record(m, state, plan, self.record_every, first)  # row n's extra columns, from u(n)
-        advance(m, state, dt_s, self.record_every, commit)  # oscillator to u_s(n+1) under F(n); row n; cylinders
+        if tail is None:
+            advance(m, state, dt_s, self.record_every, commit)  # oscillator to u_s(n+1) under F(n); row n; cylinders
 
     def close(self) -> None:
         self.plan.close()
@@ -119,6 +130,12 @@ class Stepper:
                 self.solver.step(self.state, self.dt_s)
         self.graph = capture.graph
 
+    def kernels_per_step(self) -> float | None:
+        """Kernel launches per step in the captured graph, as the CUDA driver counts its nodes;
+        None before a capture or without the driver."""
+        nodes = graph_kernel_nodes(self.graph) if self.graph is not None else None
+        return None if nodes is None else nodes / self.block
+
     def timed(self, unit: int, min_s: float, max_steps: int | None = None) -> tuple[int, float]:
         """Run blocks of `unit` steps, the device synchronised after each, until min_s wall
         seconds have passed or max_steps were taken: (steps, wall seconds)."""
@@ -144,3 +161,29 @@ class Stepper:
             rest += full * self.block
         for _ in range(rest):
             self.solver.step(self.state, self.dt_s)
+
+
+CU_GRAPH_NODE_TYPE_KERNEL = 0  # CUgraphNodeType
+
+
+def graph_kernel_nodes(graph) -> int | None:
+    """Kernel nodes of a captured Warp graph (cuGraphGetNodes, cuGraphNodeGetType); None where
+    the driver cannot be asked."""
+    try:
+        cuda = ctypes.CDLL("libcuda.so.1")
+    except OSError:
+        return None
+    cuda.cuGraphGetNodes.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(ctypes.c_size_t)]
+    cuda.cuGraphNodeGetType.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_int)]
+    count = ctypes.c_size_t(0)
+    if cuda.cuGraphGetNodes(graph.graph, None, ctypes.byref(count)) != 0:
+        return None
+    nodes = (ctypes.c_void_p * count.value)()
+    if cuda.cuGraphGetNodes(graph.graph, nodes, ctypes.byref(count)) != 0:
+        return None
+    kind = ctypes.c_int()
+    kernels = 0
+    for node in nodes:
+        if cuda.cuGraphNodeGetType(node, ctypes.byref(kind)) == 0 and kind.value == CU_GRAPH_NODE_TYPE_KERNEL:
+            kernels += 1
+    return kernels

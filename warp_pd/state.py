@@ -54,6 +54,9 @@ class State:
     # The CPU launches of this state's steps, recorded once and replayed (kernels/launch.py):
     # each state, a clone included, records its own, since they point at its arrays.
     recorded_launches: RecordedLaunches = field(default_factory=RecordedLaunches, repr=False, compare=False)
+    # The structures' update's kernel argument, which points at this state's arrays
+    # (kernels/structure.py: structures_of); made at the first step.
+    structures: object = field(default=None, repr=False, compare=False)
 
     def arrays(self) -> dict[str, wp.array]:
         return {f.name: getattr(self, f.name) for f in fields(self)
@@ -110,7 +113,7 @@ class State:
 
     def clone(self) -> "State":
         copies = {name: clone_slots(a) for name, a in self.arrays().items()}  # per-slot arrays keep their order
-        own = [f.name for f in fields(self) if f.name not in ("pairs", "recorded_launches")]  # a clone records its own
+        own = [f.name for f in fields(self) if f.name not in ("pairs", "recorded_launches", "structures")]  # a clone records its own
         return State(**{name: copies.get(name) for name in own}, pairs=self.pairs)
 
     def assign(self, other: "State") -> None:
