@@ -133,8 +133,10 @@ def advance_func(scalar):
             broken = wp.int64(0)
             damage = wp.int64(0)
             for p in range(s.broken_total.shape[0]):  # one slot per bond-force partition
-                broken += s.broken_total[p]
-                damage += s.damage_sum[p]
+                # read as atomics: at the end of the bond-force launch, its other threads' atomic
+                # adds are complete in device memory, never in a cache of this thread's own
+                broken += wp.atomic_add(s.broken_total, p, wp.int64(0))
+                damage += wp.atomic_add(s.damage_sum, p, wp.int64(0))
             history[row, wp.static(R.BROKEN)] = wp.float64(broken) * wp.float64(0.5)
             history[row, wp.static(R.DAMAGE)] = wp.float64(damage) / (wp.float64(DAMAGE_ONE) * wp.float64(s.n_points))
             for b in range(n_cylinders):  # RowLayout.force, .contacts, .probe
