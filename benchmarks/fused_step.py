@@ -1,0 +1,59 @@
+"""The step fused (the structures' update at the end of the bond-force launch, the integrator
+and the relocation contact in one kernel: two kernels on CUDA) against the same step as four
+launches, rounds interleaved in one process: ms per step and kernels per step of the
+captured graph, for the ice case and lattice blocks.
+
+    python benchmarks/fused_step.py --device cuda --sizes 1000000 --sizes 10000000 --rounds 3
+"""
+import argparse
+
+import warp as wp
+
+from warp_pd.warp_start import quiet_warp
+
+quiet_warp()
+wp.init()
+from warp_pd.bench import _precompress, block_scenario, ice_scenario  # noqa: E402
+from warp_pd.model import build_model  # noqa: E402
+from warp_pd.solver import Solver, Stepper  # noqa: E402
+
+ap = argparse.ArgumentParser()
+ap.add_argument("--device", default="cuda")
+ap.add_argument("--sizes", type=int, action="append", default=[], help="block sizes [points]")
+ap.add_argument("--rounds", type=int, default=3)
+ap.add_argument("--min-time", type=float, default=0.5, help="least wall time of each timing [s]")
+args = ap.parse_args()
+
+cases = {"ice_column": ice_scenario("float32")}
+cases.update({f"block {n:.0e}": block_scenario(n, "float32") for n in args.sizes})
+is_cuda = wp.get_device(args.device).is_cuda
+block = 100 if is_cuda else 10
+rows = {}
+for case, cfg in cases.items():
+    model = build_model(cfg, args.device)
+    for _ in range(args.rounds):
+        for fused in (True, False):
+            with Solver(model, cfg.numerics, cfg.output.series_every_steps, fused=fused) as solver:
+                state = solver.new_state(history_rows=200)
+                _precompress(model, state)
+                stepper = Stepper(solver, state, cfg.time.dt_s, block)
+                stepper.run(block)  # compiles, captures the graph
+                wp.synchronize_device(args.device)
+                steps, wall = stepper.timed(block, args.min_time)
+                row = rows.setdefault((case, fused), {"ms": [], "kernels": stepper.kernels_per_step()})
+                row["ms"].append(wall / steps * 1e3)
+                del stepper, state
+    del model
+
+print(f"device: {wp.get_device(args.device).name}")
+print("| case | fused: ms/step (rounds; min) | kernels/step | four launches: ms/step (rounds; min) | kernels/step |"
+      " four / fused |")
+print("|---|---|---|---|---|---|")
+for case in cases:
+    cells, least = [], []
+    for fused in (True, False):
+        r = rows[(case, fused)]
+        least.append(min(r["ms"]))
+        kernels = "-" if r["kernels"] is None else f"{r['kernels']:g}"
+        cells += [", ".join(f"{x:.4f}" for x in r["ms"]) + f"; **{least[-1]:.4f}**", kernels]
+    print(f"| {case} | " + " | ".join(cells) + f" | {least[1] / least[0]:.3f} |")
