@@ -1,7 +1,9 @@
 """The step fused (the structures' update at the end of the bond-force launch, the integrator
-and the relocation contact in one kernel: two kernels on CUDA) against the same step as four
-launches, rounds interleaved in one process: ms per step and kernels per step of the
-captured graph, for the ice case and lattice blocks.
+and the relocation contact in one kernel: two kernels on CUDA), with the update apart, and as
+four launches, rounds interleaved in one process: ms per step and kernels per step of the
+captured graph, for the ice case and lattice blocks. The update ends the bond-force launch
+only where that launch is small (kernels/bonds.py: TAIL_MAX_THREADS); `--any-size` lifts the
+limit, to measure it.
 
     python benchmarks/fused_step.py --device cuda --sizes 1000000 --sizes 10000000 --rounds 3
 """
@@ -22,7 +24,14 @@ ap.add_argument("--device", default="cuda")
 ap.add_argument("--sizes", type=int, action="append", default=[], help="block sizes [points]")
 ap.add_argument("--rounds", type=int, default=3)
 ap.add_argument("--min-time", type=float, default=0.5, help="least wall time of each timing [s]")
+ap.add_argument("--any-size", action="store_true", help="the update at the end of any bond-force launch")
 args = ap.parse_args()
+if args.any_size:
+    import warp_pd.kernels.bonds as bonds
+
+    bonds.TAIL_MAX_THREADS = 1 << 62
+# variant -> (fused, update at the end of the bond forces where it may be)
+VARIANTS = {"fused": (True, True), "update apart": (True, False), "four launches": (False, False)}
 
 cases = {"ice_column": ice_scenario("float32")}
 cases.update({f"block {n:.0e}": block_scenario(n, "float32") for n in args.sizes})
@@ -32,28 +41,27 @@ rows = {}
 for case, cfg in cases.items():
     model = build_model(cfg, args.device)
     for _ in range(args.rounds):
-        for fused in (True, False):
+        for variant, (fused, tail) in VARIANTS.items():
             with Solver(model, cfg.numerics, cfg.output.series_every_steps, fused=fused) as solver:
+                solver.update_in_bond_launch &= tail
                 state = solver.new_state(history_rows=200)
                 _precompress(model, state)
                 stepper = Stepper(solver, state, cfg.time.dt_s, block)
                 stepper.run(block)  # compiles, captures the graph
                 wp.synchronize_device(args.device)
                 steps, wall = stepper.timed(block, args.min_time)
-                row = rows.setdefault((case, fused), {"ms": [], "kernels": stepper.kernels_per_step()})
+                row = rows.setdefault((case, variant), {"ms": [], "kernels": stepper.kernels_per_step()})
                 row["ms"].append(wall / steps * 1e3)
                 del stepper, state
     del model
 
 print(f"device: {wp.get_device(args.device).name}")
-print("| case | fused: ms/step (rounds; min) | kernels/step | four launches: ms/step (rounds; min) | kernels/step |"
-      " four / fused |")
-print("|---|---|---|---|---|---|")
+print("| case | " + " | ".join(f"{v}: ms/step (rounds; min) | kernels/step" for v in VARIANTS) + " |")
+print("|---|" + "---|---|" * len(VARIANTS))
 for case in cases:
-    cells, least = [], []
-    for fused in (True, False):
-        r = rows[(case, fused)]
-        least.append(min(r["ms"]))
+    cells = []
+    for variant in VARIANTS:
+        r = rows[(case, variant)]
         kernels = "-" if r["kernels"] is None else f"{r['kernels']:g}"
-        cells += [", ".join(f"{x:.4f}" for x in r["ms"]) + f"; **{least[-1]:.4f}**", kernels]
-    print(f"| {case} | " + " | ".join(cells) + f" | {least[1] / least[0]:.3f} |")
+        cells += [", ".join(f"{x:.4f}" for x in r["ms"]) + f"; **{min(r['ms']):.4f}**", kernels]
+    print(f"| {case} | " + " | ".join(cells) + " |")

@@ -204,15 +204,23 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
 _NO_STRUCTURES = Structures()  # the argument of a launch without the tail (never read)
 
 
-def takes_tail(plan: LaunchPlan) -> bool:
-    """Whether the bond forces are one launch, which the structures' update can end."""
-    return plan.pair_plan is None and len(plan.partition_bounds) == 2
+# The structures' update ends the bond-force launch only where that launch is small, so that
+# a launch saved is worth the counter's atomic per warp: the base case, 24,300 points x 4 lanes,
+# stepped in 0.0284 against 0.0300 ms (two kernels against four), a 1e6-point block in 0.8445
+# against 0.8370 ms (two against three), H100, benchmarks/fused_step.py.
+TAIL_MAX_THREADS = 1 << 18
+
+
+def takes_tail(plan: LaunchPlan, n_points: int) -> bool:
+    """Whether the bond forces are one launch, small enough for the structures' update to end it."""
+    return (plan.pair_plan is None and len(plan.partition_bounds) == 2
+            and n_points * plan.lanes <= TAIL_MAX_THREADS)
 
 
 def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
                      tail: tuple[float, int] | None = None) -> None:
     """acc <- sum_j f(eta, xi) V_j / rho for every point, in `plan.lanes` partial sums;
-    breaks and yields bonds in place. With `tail` = (dt [s], every), where `takes_tail(plan)`,
+    breaks and yields bonds in place. With `tail` = (dt [s], every), where `takes_tail`,
     the same launch then commits the structures' update (kernels/structure.py: advance).
 
     On the CPU, Warp runs a launch on one thread but releases the GIL meanwhile. By default
@@ -229,7 +237,7 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
                                m.unbreakable is not None, capped=m.broken_bonds_push,
                                corrected=m.bond_factor is not None, stencil=m.stencil is not None,
                                tail=tail is not None)
-    if tail is not None and not takes_tail(plan):
+    if tail is not None and not takes_tail(plan, m.n_points):
         raise ValueError("the structures' update can end only a bond-force step of one launch")
     dt_s, every = tail or (0.0, 1)
     structures = structures_of(m, state) if tail is not None else _NO_STRUCTURES

@@ -51,8 +51,8 @@ def test_relocation_and_momentum_force(device, axis):
 def test_fused_step_gives_the_separate_kernels_series(device, short_range):
     """Fused, the structures' update runs at the end of the bond-force launch (its last thread
     to finish, kernels/finish.py) and each point is integrated and relocated in one kernel: two
-    kernels a step on CUDA, counted in the captured graph (two more with the short-range contact),
-    against four launched apart. Both do each value's arithmetic in the same order: the
+    kernels a step on CUDA, counted in the captured graph (three more with the short-range
+    contact), against four launched apart. Both do each value's arithmetic in the same order: the
     same series, bit for bit on the CPU (on CUDA to round-off of float32: 1e-6 of the largest
     value, should the compiler fuse across a former boundary). The CPU takes the directed
     kernel, its bond forces one launch for so small a body."""
@@ -76,8 +76,9 @@ def test_fused_step_gives_the_separate_kernels_series(device, short_range):
             stepper.run(300)
             if stepper.use_graph:
                 # bond forces [+ update], point update [+ relocation apart]; the short-range contact
-                # adds its forces and its skin check (the list's rebuild is a conditional node)
-                per_step = (2 if fused else 4) + (2 if short_range else 0)
+                # adds its forces, its skin check and Warp's one-thread kernel that sets the
+                # condition of the list's rebuild (a conditional node, not counted)
+                per_step = (2 if fused else 4) + (3 if short_range else 0)
                 assert stepper.kernels_per_step() in (None, per_step)  # None: no driver to count them
             runs.append((state.history.numpy().copy(), state.u.numpy().copy(), state.broken_total.numpy().sum(),
                          int(state.step.numpy()[0])))

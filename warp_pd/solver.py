@@ -47,7 +47,9 @@ class Solver:
     Fused, a step on CUDA is two kernels: the bond forces, whose last thread to finish updates
     the structures (kernels/finish.py), then each point integrated and relocated out of the
     cylinders. The update stays a launch of its own where outputs fill columns of the row in
-    between, and where the bond forces take several launches (the CPU's threads).
+    between, where the bond forces take several launches (the CPU's threads), and where their
+    launch is large enough that a launch saved is worth less than the counter
+    (kernels/bonds.py: TAIL_MAX_THREADS).
     """
 
     def __init__(self, model: Model, numerics: Numerics | None = None, record_every: int = 1,
@@ -56,7 +58,7 @@ class Solver:
         self.fused = fused  # integrator and relocation contact in one kernel (kernels/integrate.py)
         self.plan: LaunchPlan = plan_launches(model, numerics or Numerics())
         # the structures' update at the end of the bond-force launch (kernels/bonds.py: tail)
-        self.update_in_bond_launch = fused and takes_tail(self.plan) and not device_columns
+        self.update_in_bond_launch = fused and takes_tail(self.plan, model.n_points) and not device_columns
         weakref.finalize(self, self.plan.close)  # the pool goes with the solver even without close()
         self.record_every = record_every
         self.device_columns = list(device_columns)
