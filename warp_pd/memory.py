@@ -43,7 +43,7 @@ def estimate_bytes(config: Scenario, layout: str = "explicit") -> int:
 
 def choose_layout(config: Scenario, device: str) -> str:
     """numerics.bond_layout, with 'auto' resolved: the explicit layout (measured the faster on
-    the CPU, docs/performance.md) where it fits the device, else the stencil, which needs
+    the CPU and on the H100, docs/performance.md) where it fits the device, else the stencil, which needs
     8 B less per bond at its peak and keeps no partners while it steps. Refuses a model that
     fits in neither."""
     asked = config.numerics.bond_layout
