@@ -2,8 +2,8 @@
 and the relocation contact in one kernel: two kernels on CUDA), with the update apart, and as
 four launches, rounds interleaved in one process: ms per step and kernels per step of the
 captured graph, for the ice case and lattice blocks. The update ends the bond-force launch
-only where that launch is small (kernels/bonds.py: TAIL_MAX_THREADS); `--any-size` lifts the
-limit, to measure it.
+only up to kernels/bonds.py: TAIL_MAX_THREADS threads (none by default); `--any-size` lifts
+the limit, to measure it.
 
     python benchmarks/fused_step.py --device cuda --sizes 1000000 --sizes 10000000 --rounds 3
 """

@@ -195,7 +195,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                 wp.atomic_add(broken_total, slot, wp.int64(newly))
                 wp.atomic_add(damage_sum, slot, damage_quanta(newly, count))  # fixed point: any order
         if wp.static(tail):
-            if last_to_finish(structures.finished, threads) != 0:
+            if last_to_finish(structures.finished, threads, newly) != 0:  # its counts: the update reads them
                 advance_structures(structures, u, dt64, every, 1)
 
     return bond_forces
@@ -204,11 +204,12 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
 _NO_STRUCTURES = Structures()  # the argument of a launch without the tail (never read)
 
 
-# The structures' update ends the bond-force launch only where that launch is small, so that
-# a launch saved is worth the counter's atomic per warp: the base case, 24,300 points x 4 lanes,
-# stepped in 0.0284 against 0.0300 ms (two kernels against four), a 1e6-point block in 0.8445
-# against 0.8370 ms (two against three), H100, benchmarks/fused_step.py.
-TAIL_MAX_THREADS = 1 << 18
+# Launches of at most this many threads end with the structures' update. None by default: on
+# the H100 the update apart was the faster at every size measured (benchmarks/fused_step.py,
+# docs/performance.md: the base case 0.0283 ms a step apart against 0.0286 ms at the end of
+# the launch, a 1e5-point block 0.0979 against 0.1010 ms), the counter and its fences costing
+# more than the one-thread launch they save.
+TAIL_MAX_THREADS = 0
 
 
 def takes_tail(plan: LaunchPlan, n_points: int) -> bool:

@@ -48,7 +48,7 @@ def test_relocation_and_momentum_force(device, axis):
 
 
 @pytest.mark.parametrize("short_range", [False, True])
-def test_fused_step_gives_the_separate_kernels_series(device, short_range):
+def test_fused_step_gives_the_separate_kernels_series(device, short_range, monkeypatch):
     """Fused, the structures' update runs at the end of the bond-force launch (its last thread
     to finish, kernels/finish.py) and each point is integrated and relocated in one kernel: two
     kernels a step on CUDA, counted in the captured graph (three more with the short-range
@@ -58,6 +58,8 @@ def test_fused_step_gives_the_separate_kernels_series(device, short_range):
     kernel, its bond forces one launch for so small a body."""
     from warp_pd.kernels.structure import RowLayout
     from warp_pd.solver import Solver, Stepper
+
+    monkeypatch.setattr("warp_pd.kernels.bonds.TAIL_MAX_THREADS", 1 << 62)  # off by default: measured slower
 
     cfg = make_scenario(
         body={"points": [10, 6, 3]}, time={"dt_s": 1e-5, "duration_s": 3e-3},

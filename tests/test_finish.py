@@ -12,10 +12,12 @@ from warp_pd.kernels.finish import last_to_finish
 def add_then_finish(total: wp.array(dtype=wp.int64), finished: wp.array(dtype=wp.int32), threads: wp.int32,
                     seen: wp.array(dtype=wp.int64), chosen: wp.array(dtype=wp.int32)):
     t = wp.tid()
-    wp.atomic_add(total, 0, wp.int64(t + 1))
-    if t % 3 == 0:  # threads of a warp arrive apart
+    wrote = int(0)
+    if t % 3 == 0:  # threads of a warp arrive apart; only these write what the last one reads
+        wp.atomic_add(total, 0, wp.int64(t + 1))
         wp.atomic_add(total, 1, wp.int64(1))
-    if last_to_finish(finished, threads) != 0:
+        wrote = 1
+    if last_to_finish(finished, threads, wrote) != 0:
         wp.atomic_add(chosen, 0, 1)
         seen[0] = wp.atomic_add(total, 0, wp.int64(0))
         seen[1] = wp.atomic_add(total, 1, wp.int64(0))
@@ -30,9 +32,10 @@ def test_one_thread_finishes_last_and_sees_every_add(device, threads):
     for launch in (1, 2):  # the counter was reset by the first launch's last thread
         wp.launch(add_then_finish, dim=threads, inputs=[total, finished, threads], outputs=[seen, chosen],
                   device=device)
-        # sum_{t=0}^{n-1} (t + 1) = n (n + 1) / 2 per launch; ceil(n / 3) threads with t % 3 == 0
+        # m = ceil(n / 3) threads t = 3 q, q < m: sum (3 q + 1) = 3 m (m - 1) / 2 + m per launch
+        m = -(-threads // 3)
         assert chosen.numpy()[0] == launch
-        assert seen.numpy().tolist() == [launch * threads * (threads + 1) // 2, launch * -(-threads // 3)]
+        assert seen.numpy().tolist() == [launch * (3 * m * (m - 1) // 2 + m), launch * m]
         assert finished.numpy()[0] == 0
 
 

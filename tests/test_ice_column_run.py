@@ -144,10 +144,14 @@ def test_plot_renders_the_damage_in_3d_or_says_why_not(runs, device):
 
     import matplotlib.pyplot as plt
     import numpy as np
-    import pyvista
 
     from warp_pd.damage_render import PANEL_PX
+    from warp_pd.io import vtk_writer
     from warp_pd.plots import plot_run
+
+    if not vtk_writer.available():
+        pytest.skip("pyvista is not installed: no snapshots, nothing to render")
+    import pyvista
 
     run_dir = Path(runs[device][0]["run_dir"])
     notes = []

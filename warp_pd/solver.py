@@ -44,12 +44,12 @@ class Solver:
     relocation contact apart, and the structures' update apart from the bond forces (the same
     arithmetic: for comparing).
 
-    Fused, a step on CUDA is two kernels: the bond forces, whose last thread to finish updates
-    the structures (kernels/finish.py), then each point integrated and relocated out of the
-    cylinders. The update stays a launch of its own where outputs fill columns of the row in
-    between, where the bond forces take several launches (the CPU's threads), and where their
-    launch is large enough that a launch saved is worth less than the counter
-    (kernels/bonds.py: TAIL_MAX_THREADS).
+    Fused, a step on CUDA is three kernels: the bond forces, the structures' update, each point
+    integrated and relocated out of the cylinders. The update can also run at the end of the
+    bond-force launch, in its last thread to finish (kernels/finish.py: two kernels a step),
+    for launches up to kernels/bonds.py: TAIL_MAX_THREADS threads, none by default (measured
+    slower); never where outputs fill columns of the row in between or where the bond forces
+    take several launches (the CPU's threads).
     """
 
     def __init__(self, model: Model, numerics: Numerics | None = None, record_every: int = 1,
