@@ -43,3 +43,29 @@ def test_entries_beyond_the_limit_are_dropped():
         recorded.launch(scale_add, 1, [x, float(k)], [y], "cpu")
     assert len(recorded.entries) == RecordedLaunches.LIMIT
     assert y.numpy()[0] == sum(range(RecordedLaunches.LIMIT + 10))  # every launch ran once
+
+
+@wp.struct
+class Pair:
+    x: wp.array(dtype=float)
+    a: float
+
+
+@wp.kernel
+def scale_add_struct(p: Pair, y: wp.array(dtype=float)):
+    i = wp.tid()
+    y[i] = y[i] + p.a * p.x[i]
+
+
+def test_a_struct_argument_is_recorded_once_and_read_anew():
+    """A struct is keyed by its identity (its printed form would copy its arrays every launch)."""
+    p = Pair()
+    p.x, p.a = wp.array(np.arange(4, dtype=np.float32), device="cpu"), 2.0
+    y = wp.zeros(4, dtype=float, device="cpu")
+    state = Holder()
+    for _ in range(3):
+        launch(scale_add_struct, 4, [p], [y], "cpu", state)
+    assert len(state.recorded_launches.entries) == 1
+    p.x.assign(np.ones(4, dtype=np.float32))
+    launch(scale_add_struct, 4, [p], [y], "cpu", state)
+    assert np.array_equal(y.numpy(), 6.0 * np.arange(4) + 2.0)

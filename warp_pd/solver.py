@@ -5,6 +5,7 @@ is not involved between outputs."""
 from __future__ import annotations
 
 import ctypes
+import sys
 import time
 import weakref
 from typing import Protocol, Sequence
@@ -121,10 +122,11 @@ class Stepper:
     """Runs `state` in blocks of `block` steps of dt_s: a captured graph on CUDA, plain launches
     on the CPU."""
 
-    def __init__(self, solver: Solver, state: State, dt_s: float, block: int):
+    def __init__(self, solver: Solver, state: State, dt_s: float, block: int, warn=None):
         self.solver, self.state, self.dt_s, self.block = solver, state, dt_s, block
         self.graph = None
         self.use_graph = wp.get_device(solver.model.device).is_cuda
+        self.warn = warn or (lambda text: print(f"warning: {text}", file=sys.stderr, flush=True))
 
     def _capture(self) -> None:
         with wp.ScopedCapture(device=self.solver.model.device, force_module_load=True) as capture:
@@ -154,9 +156,18 @@ class Stepper:
     def run(self, n_steps: int) -> None:
         """Take n_steps steps (whole blocks through the graph, the rest one by one)."""
         full, rest = divmod(n_steps, self.block)
+        if self.use_graph and full and self.graph is None:
+            self._capture()
+            try:
+                wp.capture_launch(self.graph)
+                full -= 1
+            except RuntimeError as e:
+                if self.graph.graph_exec is not None:  # instantiated: a real launch error
+                    raise
+                # Capturing runs nothing, so the state is still at the block's start.
+                self.use_graph, self.graph = False, None
+                self.warn(f"the step's CUDA graph could not be instantiated ({e}); stepping by plain launches")
         if self.use_graph and full:
-            if self.graph is None:
-                self._capture()
             for _ in range(full):
                 wp.capture_launch(self.graph)
         else:
