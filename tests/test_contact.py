@@ -76,6 +76,8 @@ def test_fused_step_gives_the_separate_kernels_series(device, short_range, monke
             state = solver.new_state(history_rows=300)
             stepper = Stepper(solver, state, cfg.time.dt_s, block=100)
             stepper.run(300)
+            if not short_range:  # (short-range contact on CUDA: tests/test_short_range.py, the graph)
+                assert stepper.use_graph == (device != "cpu")
             if stepper.use_graph:
                 # bond forces [+ update], point update [+ relocation apart]; the short-range contact
                 # adds its forces, its skin check and Warp's one-thread kernel that sets the
