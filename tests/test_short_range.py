@@ -232,14 +232,18 @@ def test_stable_step_counts_the_contact_springs(device):
         check_time_step(dt, with_contact, False)
 
 
-def crushing_run(device):
-    cfg = make_scenario(
+def crushing_scenario():
+    """A pin crushing a small block whose broken bonds push and whose points touch."""
+    return make_scenario(
         body={"points": [10, 8, 2], "spacing_m": 0.1}, boundary={"fixed_faces": ["x-"], "fixed_layers": 2},
         material={"broken_bond_compression": "capped"}, contact={**CONTACT, "friction": 0.3},
         time={"dt_s": 1e-5, "duration_s": 1.0},
         cylinders={"pin": {"diameter_m": 0.5, "axis": [0.0, 0.0, 1.0], "center_m": [1.3, 0.35, 0.0],
                            "standoff_m": 0.0, "speed_m_s": 5.0, "direction": [-1.0, 0.0, 0.0]}})
-    sim = Sim(cfg, device, 8)
+
+
+def crushing_run(device):
+    sim = Sim(crushing_scenario(), device, 8)
     state = sim.state
     forces = []
     for _ in range(300):
@@ -273,12 +277,7 @@ def test_cpu_and_cuda_agree_on_a_contact_run():
 def test_contact_steps_run_through_a_cuda_graph():
     """A block of short-range contact steps is one CUDA graph (the list's rebuild a conditional
     node), not plain launches, and gives the plain launches' series to round-off."""
-    cfg = make_scenario(
-        body={"points": [10, 8, 2], "spacing_m": 0.1}, boundary={"fixed_faces": ["x-"], "fixed_layers": 2},
-        material={"broken_bond_compression": "capped"}, contact={**CONTACT, "friction": 0.3},
-        time={"dt_s": 1e-5, "duration_s": 1.0},
-        cylinders={"pin": {"diameter_m": 0.5, "axis": [0.0, 0.0, 1.0], "center_m": [1.3, 0.35, 0.0],
-                           "standoff_m": 0.0, "speed_m_s": 5.0, "direction": [-1.0, 0.0, 0.0]}})
+    cfg = crushing_scenario()
     graphed, plain = Sim(cfg, DEVICES[1], 8), Sim(cfg, DEVICES[1], 8)
     notes = []
     stepper = graphed.stepper(block=50)
