@@ -243,7 +243,7 @@ def _precision_ratios(records: list[dict]) -> None:
 
 
 HEADER = (f"{'engine':<10}{'case':<12}{'prec':<8}{'layout':<9}{'lanes':>5}{'points':>11}{'bonds':>14}{'b/pt':>6}{'nbr s':>8}"
-          f"{'warm s':>8}{'ms/step':>10}{'G bond/s':>10}{'sim s/s':>9}{'B/bond':>8}{'peak MB':>9}{'BW frac':>8}{'kern/st':>8}")
+          f"{'warm s':>8}{'ms/step':>10}{'G bond/s':>10}{'sim s/s':>9}{'B/bond':>8}{'peak MiB':>9}{'BW frac':>8}{'kern/st':>8}")
 
 
 def format_record(r: dict) -> str:
