@@ -1,9 +1,8 @@
 """The step fused (the structures' update at the end of the bond-force launch, the integrator
 and the relocation contact in one kernel: two kernels on CUDA), with the update apart, and as
 four launches, rounds interleaved in one process: ms per step and kernels per step of the
-captured graph, for the ice case and lattice blocks. The update ends the bond-force launch
-only up to kernels/bonds.py: TAIL_MAX_THREADS threads (none by default); `--any-size` lifts
-the limit, to measure it.
+captured graph, for the ice case and lattice blocks. (The default step is the second:
+warp_pd/solver.py, `update_in_bond_launch`.)
 
     python benchmarks/fused_step.py --device cuda --sizes 1000000 --sizes 10000000 --rounds 3
 """
@@ -24,26 +23,22 @@ ap.add_argument("--device", default="cuda")
 ap.add_argument("--sizes", type=int, action="append", default=[], help="block sizes [points]")
 ap.add_argument("--rounds", type=int, default=3)
 ap.add_argument("--min-time", type=float, default=0.5, help="least wall time of each timing [s]")
-ap.add_argument("--any-size", action="store_true", help="the update at the end of any bond-force launch")
 args = ap.parse_args()
-if args.any_size:
-    import warp_pd.kernels.bonds as bonds
-
-    bonds.TAIL_MAX_THREADS = 1 << 62
-# variant -> (fused, update at the end of the bond forces where it may be)
+# variant -> (fused, update at the end of the bond-force launch)
 VARIANTS = {"fused": (True, True), "update apart": (True, False), "four launches": (False, False)}
 
 cases = {"ice_column": ice_scenario("float32")}
 cases.update({f"block {n:.0e}": block_scenario(n, "float32") for n in args.sizes})
-is_cuda = wp.get_device(args.device).is_cuda
-block = 100 if is_cuda else 10
+if not wp.get_device(args.device).is_cuda:  # the CPU's bond forces are bands on several launches
+    ap.error("the two-kernel step needs the bond forces in one launch: run it on a CUDA device")
+block = 100
 rows = {}
 for case, cfg in cases.items():
     model = build_model(cfg, args.device)
     for _ in range(args.rounds):
         for variant, (fused, tail) in VARIANTS.items():
-            with Solver(model, cfg.numerics, cfg.output.series_every_steps, fused=fused) as solver:
-                solver.update_in_bond_launch &= tail
+            with Solver(model, cfg.numerics, cfg.output.series_every_steps, fused=fused,
+                        update_in_bond_launch=tail) as solver:
                 state = solver.new_state(history_rows=200)
                 _precompress(model, state)
                 stepper = Stepper(solver, state, cfg.time.dt_s, block)

@@ -204,18 +204,9 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
 _NO_STRUCTURES = Structures()  # the argument of a launch without the tail (never read)
 
 
-# Launches of at most this many threads end with the structures' update. None by default: on
-# the H100 the update apart was the faster at every size measured (benchmarks/fused_step.py,
-# docs/performance.md: the base case 0.0283 ms a step apart against 0.0286 ms at the end of
-# the launch, a 1e5-point block 0.0979 against 0.1010 ms), the counter and its fences costing
-# more than the one-thread launch they save.
-TAIL_MAX_THREADS = 0
-
-
-def takes_tail(plan: LaunchPlan, n_points: int) -> bool:
-    """Whether the bond forces are one launch, small enough for the structures' update to end it."""
-    return (plan.pair_plan is None and len(plan.partition_bounds) == 2
-            and n_points * plan.lanes <= TAIL_MAX_THREADS)
+def takes_tail(plan: LaunchPlan) -> bool:
+    """Whether the bond forces are one launch, which the structures' update can end."""
+    return plan.pair_plan is None and len(plan.partition_bounds) == 2
 
 
 def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
@@ -238,7 +229,7 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
                                m.unbreakable is not None, capped=m.broken_bonds_push,
                                corrected=m.bond_factor is not None, stencil=m.stencil is not None,
                                tail=tail is not None)
-    if tail is not None and not takes_tail(plan, m.n_points):
+    if tail is not None and not takes_tail(plan):
         raise ValueError("the structures' update can end only a bond-force step of one launch")
     dt_s, every = tail or (0.0, 1)
     structures = structures_of(m, state) if tail is not None else _NO_STRUCTURES

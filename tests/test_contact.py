@@ -48,9 +48,10 @@ def test_relocation_and_momentum_force(device, axis):
 
 
 @pytest.mark.parametrize("short_range", [False, True])
-def test_fused_step_gives_the_separate_kernels_series(device, short_range, monkeypatch):
-    """Fused, the structures' update runs at the end of the bond-force launch (its last thread
-    to finish, kernels/finish.py) and each point is integrated and relocated in one kernel: two
+def test_fused_step_gives_the_separate_kernels_series(device, short_range):
+    """Fused, with the structures' update asked to run at the end of the bond-force launch (its
+    last thread to finish, kernels/finish.py; off by default) and each point integrated and
+    relocated in one kernel: two
     kernels a step on CUDA, counted in the captured graph (three more with the short-range
     contact), against four launched apart. Both do each value's arithmetic in the same order: the
     same series, bit for bit on the CPU (on CUDA to round-off of float32: 1e-6 of the largest
@@ -58,8 +59,6 @@ def test_fused_step_gives_the_separate_kernels_series(device, short_range, monke
     kernel, its bond forces one launch for so small a body."""
     from warp_pd.kernels.structure import RowLayout
     from warp_pd.solver import Solver, Stepper
-
-    monkeypatch.setattr("warp_pd.kernels.bonds.TAIL_MAX_THREADS", 1 << 62)  # off by default: measured slower
 
     cfg = make_scenario(
         body={"points": [10, 6, 3]}, time={"dt_s": 1e-5, "duration_s": 3e-3},
@@ -71,8 +70,7 @@ def test_fused_step_gives_the_separate_kernels_series(device, short_range, monke
     sim = Sim(cfg, device)
     runs = []
     for fused in (True, False):
-        with Solver(sim.model, cfg.numerics, 1, fused=fused) as solver:
-            assert solver.update_in_bond_launch == fused
+        with Solver(sim.model, cfg.numerics, 1, fused=fused, update_in_bond_launch=fused) as solver:
             state = solver.new_state(history_rows=300)
             stepper = Stepper(solver, state, cfg.time.dt_s, block=100)
             stepper.run(300)
@@ -94,3 +92,13 @@ def test_fused_step_gives_the_separate_kernels_series(device, short_range, monke
         assert np.array_equal(h1, h2) and np.array_equal(u1, u2) and b1 == b2
     else:
         assert np.abs(h1 - h2).max() <= 1e-6 * np.abs(h1).max() and np.abs(u1 - u2).max() <= 1e-6 * np.abs(u1).max()
+
+
+def test_the_update_cannot_end_bond_forces_of_several_launches():
+    """The CPU's default bond forces are bands on several launches: no last thread to end them."""
+    from warp_pd.solver import Solver
+
+    sim = Sim(make_scenario(body={"points": [10, 6, 3]}), "cpu")
+    with pytest.raises(ValueError, match="one launch"):
+        Solver(sim.model, sim.config.numerics, update_in_bond_launch=True)
+    Solver(sim.model, sim.config.numerics).close()  # the default asks nothing of the plan

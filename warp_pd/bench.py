@@ -255,8 +255,4 @@ def format_record(r: dict) -> str:
             f"{r.get('warmup_s', math.nan):>8.2f}{r['step_s'] * 1e3:>10.4g}{r['bond_updates_per_s'] / 1e9:>10.3f}"
             f"{r.get('simulated_s_per_wall_s', math.nan):>9.3g}{r.get('bytes_per_bond_all_arrays', math.nan):>8.2f}"
             f"{r.get('peak_memory_bytes', 0) / 2**20:>9.0f}{(bw if bw is not None else math.nan):>8.3f}"
-            f"{_or_nan(r.get('kernels_per_step')):>8.3g}")
-
-
-def _or_nan(x: float | None) -> float:
-    return math.nan if x is None else x
+            f"{r.get('kernels_per_step') or math.nan:>8.3g}")  # None on the CPU

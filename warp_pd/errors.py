@@ -1,4 +1,12 @@
-"""Errors that the command line reports as one short paragraph, without a traceback."""
+"""Errors that the command line reports as one short paragraph, without a traceback, and the
+one way a run prints a warning."""
+
+import sys
+
+
+def warn(text: str) -> None:
+    """Warnings go to stderr even with --quiet."""
+    print(f"warning: {text}", file=sys.stderr, flush=True)
 
 
 class WarpPdError(Exception):

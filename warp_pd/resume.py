@@ -7,10 +7,10 @@ from pathlib import Path
 
 from . import __version__
 from .config import load_scenario_text
-from .errors import WarpPdError
+from .errors import WarpPdError, warn
 from .io.checkpoint import read_checkpoint
 from .lock import FolderLock
-from .runner import Run, RunOptions, warn
+from .runner import Run, RunOptions
 
 
 def _difference(old: str, new: str, limit: int = 8) -> str:

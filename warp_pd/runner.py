@@ -14,7 +14,7 @@ import numpy as np
 import warp as wp
 
 from .config import DEFAULT_CHECKPOINT_EVERY_S, LoadedScenario, Scenario, load_scenario_text
-from .errors import Interrupted, WarpPdError
+from .errors import Interrupted, WarpPdError, warn
 from .io import vtk_writer
 from .io.checkpoint import fit_checkpoint
 from .io.hdf5_writer import SeriesWriter
@@ -70,11 +70,6 @@ def _new_run_dir(config: Scenario, options: RunOptions) -> Path:
 def _say(options: RunOptions, text: str) -> None:
     if not options.quiet:
         print(text, file=sys.stderr, flush=True)
-
-
-def warn(text: str) -> None:
-    """Warnings go to stderr even with --quiet."""
-    print(f"warning: {text}", file=sys.stderr, flush=True)
 
 
 class Run:

@@ -5,7 +5,6 @@ is not involved between outputs."""
 from __future__ import annotations
 
 import ctypes
-import sys
 import time
 import weakref
 from typing import Protocol, Sequence
@@ -13,6 +12,7 @@ from typing import Protocol, Sequence
 import warp as wp
 
 from .config import Numerics
+from .errors import warn
 from .kernels.bonds import eval_bond_forces, takes_tail
 from .kernels.integrate import integrate, relocate_into_cylinders
 from .kernels.launch import LaunchPlan
@@ -42,25 +42,28 @@ class Solver:
 
     `record_every`: a series row every this many steps; `device_columns`: outputs that fill
     extra columns of each row on the device; `fused` False launches the integrator and the
-    relocation contact apart, and the structures' update apart from the bond forces (the same
-    arithmetic: for comparing).
+    relocation contact apart (the same arithmetic: for comparing).
 
     Fused, a step on CUDA is three kernels: the bond forces, the structures' update, each point
-    integrated and relocated out of the cylinders. The update can also run at the end of the
-    bond-force launch, in its last thread to finish (kernels/finish.py: two kernels a step),
-    for launches up to kernels/bonds.py: TAIL_MAX_THREADS threads, none by default (measured
-    slower); never where outputs fill columns of the row in between or where the bond forces
-    take several launches (the CPU's threads).
+    integrated and relocated out of the cylinders. With `update_in_bond_launch` the update runs
+    at the end of the bond-force launch instead, in its last thread to finish (kernels/finish.py:
+    two kernels a step); off by default, since the H100 ran it slower (docs/performance.md), and
+    possible only where the bond forces are one launch (not the CPU's bands) and no output fills
+    columns of the row in between.
     """
 
     def __init__(self, model: Model, numerics: Numerics | None = None, record_every: int = 1,
-                 device_columns: Sequence[DeviceColumns] = (), fused: bool = True):
+                 device_columns: Sequence[DeviceColumns] = (), fused: bool = True,
+                 update_in_bond_launch: bool = False):
         self.model = model
         self.fused = fused  # integrator and relocation contact in one kernel (kernels/integrate.py)
         self.plan: LaunchPlan = plan_launches(model, numerics or Numerics())
-        # the structures' update at the end of the bond-force launch (kernels/bonds.py: tail)
-        self.update_in_bond_launch = fused and takes_tail(self.plan, model.n_points) and not device_columns
         weakref.finalize(self, self.plan.close)  # the pool goes with the solver even without close()
+        if update_in_bond_launch and not (fused and takes_tail(self.plan) and not device_columns):
+            self.plan.close()
+            raise ValueError("the structures' update can end the bond-force launch only in a fused step whose "
+                             "bond forces are one launch, with no output filling row columns in between")
+        self.update_in_bond_launch = update_in_bond_launch
         self.record_every = record_every
         self.device_columns = list(device_columns)
         for output in self.device_columns:
@@ -122,11 +125,11 @@ class Stepper:
     """Runs `state` in blocks of `block` steps of dt_s: a captured graph on CUDA, plain launches
     on the CPU."""
 
-    def __init__(self, solver: Solver, state: State, dt_s: float, block: int, warn=None):
+    def __init__(self, solver: Solver, state: State, dt_s: float, block: int, warn=warn):
         self.solver, self.state, self.dt_s, self.block = solver, state, dt_s, block
         self.graph = None
         self.use_graph = wp.get_device(solver.model.device).is_cuda
-        self.warn = warn or (lambda text: print(f"warning: {text}", file=sys.stderr, flush=True))
+        self.warn = warn
 
     def _capture(self) -> None:
         with wp.ScopedCapture(device=self.solver.model.device, force_module_load=True) as capture:
