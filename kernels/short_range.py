@@ -13,7 +13,9 @@ Each point evaluates its own pairs, from the same positions with the same arithm
 either end, so forces balance without atomics and sums are the same bits on every run.
 
 Candidates come from a Verlet list: every pair within d_max + skin of each other when the
-list was built, found with a hash grid over the current positions, held per point in
+list was built, found by binning the current positions in cells of the list radius
+(kernels/cell_buckets.py: plain kernels, so the rebuild can sit in a CUDA graph's conditional
+node), held per point in
 ascending partner order (so the sums do not depend on when the list was built), each with
 the slot of its bond, if it has one. The list stays valid until a point has moved half the
 skin since the build; a flag set by `check_skin` then makes the next step rebuild it.
@@ -25,6 +27,7 @@ from dataclasses import dataclass
 
 import warp as wp
 
+from .cell_buckets import CellBuckets, bucket_of, build_cell_buckets, cell_of, new_cell_buckets
 from .launch import LaunchPlan, launch_together
 from .types import BROKEN_BELOW, ModelArrays, StateArrays, vec3_of
 
@@ -36,10 +39,10 @@ BROKEN_BOND_CONTACT_FRACTION = 0.9
 class PairList:
     """The Verlet list of contact candidates and its bookkeeping (device arrays)."""
 
-    grid: wp.HashGrid
+    buckets: CellBuckets  # the points binned by cell at the last build
     radius_m: float  # list radius d_max + skin [m]
     capacity: int  # candidates per point
-    positions: wp.array  # vec3 float32, positions at the last build (the grid's points) [m]
+    positions: wp.array  # vec3 float32, positions at the last build (the binned points) [m]
     built_at: wp.array  # positions at the last build, in the model's precision [m]
     partner: wp.array  # int32 (n * capacity), point-major, ascending within each point
     bond_slot: wp.array  # int32 (n * capacity): the slot number k at i of bond (i, j), or -1 if never bonded
@@ -50,13 +53,12 @@ class PairList:
 
 
 def new_pair_list(n_points: int, scalar, radius_m: float, capacity: int, device) -> PairList:
-    grid = wp.HashGrid(128, 128, 128, device=device)
-    grid.reserve(n_points)
     slots = max(n_points * capacity, 1)
     if slots > 2**31 - 1:  # the list is flat, indexed i * capacity + k in 32 bits
         raise OverflowError(f"short-range contact: {n_points:,} points x {capacity} candidates is above the "
                             "2^31-1 entries its list addresses; lower contact.pair_capacity or coarsen the lattice")
-    return PairList(grid=grid, radius_m=radius_m, capacity=capacity,
+    buckets = new_cell_buckets(n_points, radius_m, capacity, device)
+    return PairList(buckets=buckets, radius_m=radius_m, capacity=capacity,
                     positions=wp.zeros(n_points, dtype=wp.vec3, device=device),
                     built_at=wp.zeros(n_points, dtype=vec3_of(scalar), device=device),
                     partner=wp.zeros(slots, dtype=wp.int32, device=device),
@@ -81,9 +83,11 @@ def pair_list_kernels(scalar):
 
     @wp.kernel(module="unique", enable_backward=False)
     def fill_pairs(
-        grid: wp.uint64,
         positions: wp.array(dtype=wp.vec3),
         radius: float,
+        bucket_mask: wp.uint32,
+        bucket_count: wp.array(dtype=wp.int32),
+        bucket_points: wp.array(dtype=wp.int32),
         capacity: wp.int32,
         bond_partner: wp.array2d(dtype=wp.int32),
         bond_count: wp.array(dtype=wp.int32),
@@ -97,18 +101,24 @@ def pair_list_kernels(scalar):
         i = wp.tid()
         base = i * capacity
         p = positions[i]
-        query = wp.hash_grid_query(grid, p, radius)
-        j = int(0)
+        inv_cell = 1.0 / radius  # the cells' edge is the radius: the 27 around p cover it
+        home = cell_of(p, inv_cell)
         c = int(0)
-        while wp.hash_grid_query_next(query, j):
-            if j != i and wp.length(positions[j] - p) <= radius:
-                if c < capacity:
-                    k = c  # insertion sort: ascending partners, whatever order the grid gives
-                    while k > 0 and partner[base + k - 1] > j:
-                        partner[base + k] = partner[base + k - 1]
-                        k -= 1
-                    partner[base + k] = j
-                c += 1
+        for n in range(27):
+            cell = home + wp.vec3i(n % 3 - 1, (n / 3) % 3 - 1, n / 9 - 1)
+            b = bucket_of(cell, bucket_mask)
+            for e in range(wp.min(bucket_count[b], capacity)):
+                j = bucket_points[b * capacity + e]
+                q = positions[j]
+                # Only the cell asked for: a bucket shared by several cells holds others too.
+                if j != i and cell_of(q, inv_cell) == cell and wp.length(q - p) <= radius:
+                    if c < capacity:
+                        k = c  # insertion sort: ascending partners, whatever order the buckets give
+                        while k > 0 and partner[base + k - 1] > j:
+                            partner[base + k] = partner[base + k - 1]
+                            k -= 1
+                        partner[base + k] = j
+                    c += 1
         held = wp.min(c, capacity)
         count[i] = held
         if c > capacity:
@@ -210,9 +220,10 @@ def build_pair_list(model: ModelArrays, state: StateArrays) -> None:
     m, pl = model, state.pairs
     gather, fill, _ = pair_list_kernels(m.scalar)
     wp.launch(gather, dim=m.n_points, inputs=[m.x0, state.u], outputs=[pl.positions, pl.built_at], device=m.device)
-    pl.grid.build(pl.positions, pl.radius_m)
+    build_cell_buckets(pl.buckets, pl.positions)
     wp.launch(fill, dim=m.n_points,
-              inputs=[pl.grid.id, pl.positions, pl.radius_m, pl.capacity, m.bond_partner, m.bond_count],
+              inputs=[pl.positions, pl.radius_m, wp.uint32(pl.buckets.buckets - 1), pl.buckets.count,
+                      pl.buckets.points, pl.capacity, m.bond_partner, m.bond_count],
               outputs=[pl.partner, pl.bond_slot, pl.count, pl.needed, pl.rebuild, pl.builds], device=m.device)
 
 

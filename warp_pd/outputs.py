@@ -111,12 +111,18 @@ class PairCapacityCheck(Operation):
         self.pairs, self.dt_s, self.period = pairs, dt_s, period
 
     def act(self, span: Span) -> None:
-        needed = int(self.pairs.needed.numpy()[0])
+        # A cell bucket that overflowed lost points (kernels/cell_buckets.py); it has as many
+        # entries as a point has candidates, so the same field raises both.
+        candidates = int(self.pairs.needed.numpy()[0])
+        crowded = int(self.pairs.buckets.most.numpy()[0])
+        needed = max(candidates, crowded)
         if needed > self.pairs.capacity:
+            what = (f"a point had {candidates} contact candidates" if candidates >= crowded else
+                    f"{crowded} points fell in one cell bucket of the contact search")
             raise WarpPdError(
-                f"contact.pair_capacity = {self.pairs.capacity} is too small: a point had {needed} contact "
-                f"candidates before step {span.done:,} (t = {span.done * self.dt_s:.6g} s); set "
-                f"contact.pair_capacity to at least {needed} (or lower contact.skin_ratio). No summary was written.")
+                f"contact.pair_capacity = {self.pairs.capacity} is too small: {what} before step {span.done:,} "
+                f"(t = {span.done * self.dt_s:.6g} s); set contact.pair_capacity to at least {needed} (or lower "
+                "contact.skin_ratio). No summary was written.")
 
 
 class EnergyCheck(Operation):
