@@ -8,6 +8,7 @@ import time
 
 import h5py
 import numpy as np
+import pytest
 
 from warp_pd.io.hdf5_writer import open_results
 
@@ -96,3 +97,28 @@ def test_a_reader_holding_the_file_open_does_not_stop_the_writer(tmp_path):
     with open_results(path) as f:
         assert f["time"][:].tolist() == [0.0, 1.0, 2.0, 3.0, 4.0, 3.0, 4.0]
         assert f.attrs["seen_by_reader"] == "True"
+
+
+def test_background_appends_land_in_order_and_their_errors_surface(tmp_path, monkeypatch):
+    """The run's writer appends on a thread of its own while the device steps on; every row
+    lands, in order, by the time `wait` returns, and a failed append raises at the next call."""
+    from warp_pd.io.hdf5_writer import SeriesWriter
+    from warp_pd.io.write_errors import OutputWriteError
+
+    path = tmp_path / "results.h5"
+    writer = SeriesWriter(path, {"time": ("s", "t"), "x/contacts": ("1", "n")}, {}, background=True)
+    for k in range(20):
+        writer.append({"time": np.arange(10.0 * k, 10.0 * k + 10), "x/contacts": np.full(10, k)})
+    writer.set_attrs(finished=1)  # waits for the appends first
+    with open_results(path) as f:
+        assert f["time"][:].tolist() == list(range(200)) and f["x/contacts"][:].tolist() == list(np.repeat(range(20), 10))
+        assert f.attrs["finished"] == 1
+
+    def full_disk(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(h5py, "File", full_disk)
+    writer.append({"time": np.array([200.0]), "x/contacts": np.array([0])})  # handed over: no error yet
+    with pytest.raises(OutputWriteError, match="results.h5"):
+        writer.wait()
+    writer.close()  # nothing left pending

@@ -159,7 +159,7 @@ class Run:
         if opts.dry_run:
             return None
         (out / "scenario.toml").write_text(self.loaded.text)
-        writer = SeriesWriter(out / "results.h5", self.layout.units(), self._attrs())
+        writer = SeriesWriter(out / "results.h5", self.layout.units(), self._attrs(), background=True)
         snaps = self._snapshot_writer(out)
         record = SeriesRecord(self.layout, self.dt_s * self.sched.every)
         if snaps is not None:
@@ -189,7 +189,7 @@ class Run:
             raise WarpPdError("the checkpoint's time series do not fit this scenario; was it changed?")
         writer = SeriesWriter(out / "results.h5", self.layout.units(),
                               {**self._attrs(), "resumed_at": _dt.datetime.now().isoformat(timespec="seconds")},
-                              initial=series)
+                              initial=series, background=True)
         record = SeriesRecord(self.layout, self.dt_s * self.sched.every, initial=series)
         snaps = self._snapshot_writer(out, int(attrs["snapshot_index"]))
         _say(self.options, f"resuming {out} at step {start:,} of {self.sched.n_steps:,} "
@@ -219,6 +219,7 @@ class Run:
             for op in ops:
                 op.finish(span)
             wp.synchronize_device(self.model.device)
+            writer.wait()  # the run's wall time includes its last write
             summary = run_summary(self.config, self.model, self.state, record, self.steps, span.done,
                                   clock.total_s(), self.timings["neighbor_build_s"], str(out))
             summary.update(scenario=self.config.scenario.name, scenario_source=self.loaded.source,
@@ -229,9 +230,12 @@ class Run:
         except BaseException:
             try:
                 flush.act(span)  # keep what the device computed since the last flush
+                writer.wait()
             except WarpPdError:  # that write fails too (a full disk): the first error says why
                 pass
             raise
+        finally:
+            writer.close()
         write_json_atomic(out / "summary.json", summary)
         if not self.options.quiet:
             print(format_table(summary, self.config.scenario.reference))
@@ -240,6 +244,7 @@ class Run:
 
     def _stop(self, stop: StopRequest, flush: SeriesFlush, checkpoints: Checkpoints, span: Span, out: Path) -> None:
         flush.act(span)
+        flush.writer.wait()  # results.h5 complete before the stop is reported
         checkpoints.save(span.done)
         raise Interrupted(
             f"stopped by {stop.signal_name} at step {span.done:,} of {span.planned:,} "

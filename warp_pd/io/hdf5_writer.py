@@ -12,11 +12,17 @@ holding every step up to the last flush. A kill during the few milliseconds of a
 it flagged as open: `open_results` still reads it when the kill fell inside the SWMR write
 (else `h5clear -s`, or `warp-pd resume`, which rewrites it from the checkpoint). Readers may
 hold the file open meanwhile; with `swmr=True` they see the new rows as they land.
+
+With `background`, each append runs on a thread of the writer's own, one at a time and in
+order, so that the device steps on meanwhile (on a GPU a flush's HDF5 calls cost several
+milliseconds, in which the card would otherwise wait). A failed append raises at the next
+call of the writer (`append`, `wait`, `set_attrs`, `close`).
 """
 
 from __future__ import annotations
 
 import os
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import h5py
@@ -47,7 +53,7 @@ def is_count(name: str) -> bool:
 
 class SeriesWriter:
     def __init__(self, path, units: dict[str, tuple[str, str]], attrs: dict,
-                 initial: dict[str, np.ndarray] | None = None):
+                 initial: dict[str, np.ndarray] | None = None, background: bool = False):
         """Create the file (written to a temporary name and renamed over any old one) with one
         growable dataset per `units` entry (path -> unit, doc), holding `initial` values if
         given: a resumed run rewrites results.h5 from its checkpoint this way."""
@@ -56,6 +62,8 @@ class SeriesWriter:
         with reported_as(path, leftover=tmp):
             self._write_new(tmp, units, attrs, initial)
         os.replace(tmp, path)
+        self._thread = ThreadPoolExecutor(1, thread_name_prefix="results.h5") if background else None
+        self._pending: Future | None = None
 
     def _write_new(self, tmp, units, attrs, initial) -> None:
         with h5py.File(tmp, "w", libver=LIBVER) as f:
@@ -84,7 +92,30 @@ class SeriesWriter:
         ds.attrs["description"] = doc
 
     def append(self, columns: dict[str, np.ndarray]) -> None:
-        """Append equal-length columns keyed like the datasets."""
+        """Append equal-length columns keyed like the datasets (arrays the caller no longer
+        changes: in the background they are written later)."""
+        if self._thread is None:
+            self._append(columns)
+            return
+        self.wait()  # one append in flight at most, so they land in order
+        self._pending = self._thread.submit(self._append, columns)
+
+    def wait(self) -> None:
+        """Return once every append handed over is in the file; raise the error of one that failed."""
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            pending.result()
+
+    def close(self) -> None:
+        """Wait for the appends, then stop the writer's thread."""
+        try:
+            self.wait()
+        finally:
+            if self._thread is not None:
+                self._thread.shutdown()
+                self._thread = None
+
+    def _append(self, columns: dict[str, np.ndarray]) -> None:
         with reported_as(self.path, sum(np.asarray(v).nbytes for v in columns.values())), \
                 h5py.File(self.path, "a", **WRITER_OPEN) as f:
             f.swmr_mode = True
@@ -96,6 +127,7 @@ class SeriesWriter:
             f.flush()
 
     def set_attrs(self, **attrs) -> None:
+        self.wait()
         with reported_as(self.path), h5py.File(self.path, "a", **WRITER_OPEN) as f:
             for k, v in attrs.items():
                 f.attrs[k] = v
