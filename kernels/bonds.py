@@ -42,9 +42,11 @@ UNROLL = 2
 @functools.cache
 def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, breaks_in_compression: bool,
                       protected_points: bool, unroll: int = UNROLL,
-                      capped: bool = False, corrected: bool = False, stencil: bool = False, tail: bool = False):
+                      capped: bool = False, corrected: bool = False, stencil: bool = False, tail: bool = False,
+                      fast_math: bool = False):
     """With `tail`, the thread that finishes last then runs the structures' update
-    (kernels/structure.py), which needs the whole launch's broken-bond counts: one launch."""
+    (kernels/structure.py), which needs the whole launch's broken-bond counts: one launch.
+    `fast_math` compiles it with approximate square roots and divisions (CUDA)."""
     vec3 = vec3_of(scalar)
     advance_structures = advance_func(scalar)
     cell_position = position_func(vec3)
@@ -54,7 +56,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     scalars = wp.types.vector(unroll, scalar)
     vectors = wp.types.matrix((unroll, 3), scalar)
 
-    @wp.kernel(module="unique", enable_backward=False)
+    @wp.kernel(module="unique", enable_backward=False, module_options={"fast_math": fast_math})
     def bond_forces(
         x0: wp.array(dtype=vec3),
         u: wp.array(dtype=vec3),
@@ -228,7 +230,7 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
     kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
                                m.unbreakable is not None, capped=m.broken_bonds_push,
                                corrected=m.bond_factor is not None, stencil=m.stencil is not None,
-                               tail=tail is not None)
+                               tail=tail is not None, fast_math=plan.fast_math)
     if tail is not None and not takes_tail(plan):
         raise ValueError("the structures' update can end only a bond-force step of one launch")
     dt_s, every = tail or (0.0, 1)

@@ -23,6 +23,7 @@ class LaunchPlan:
     cpu_threads: int  # threads sharing the bond forces (1 on CUDA)
     pool: ThreadPoolExecutor | None  # threads launching the CPU ranges or bands; None on CUDA or one range
     deterministic: bool  # the energy series' float atomics in Warp's deterministic mode (numerics.deterministic)
+    fast_math: bool = False  # CUDA bond forces with approximate sqrt and division (numerics.fast_math)
 
     @property
     def partitions(self) -> int:

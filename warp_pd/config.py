@@ -308,6 +308,10 @@ class Numerics:
     bond_lanes: int = spec(
         "threads sharing each point's bonds (1, 2, 4, ... 32); 0 picks: one on the CPU, on CUDA enough "
         "that small bodies still fill the card", 0, choices=(0, 1, 2, 4, 8, 16, 32))
+    fast_math: bool = spec(
+        "CUDA: the bond forces with approximate square roots and divisions (nvcc --use_fast_math): "
+        "faster where the bond law's arithmetic limits the step, about 2 ulp per operation instead of "
+        "0.5 (docs/accuracy.md); no effect on the CPU", False)
     stiffness_iterations: int = spec(
         "most matrix-free Lanczos iterations for the sharp stable time step (stops when converged)", 80,
         check=positive)

@@ -129,7 +129,8 @@ def plan_launches(model, numerics: Numerics) -> LaunchPlan:
     m, device = model, model.device
     lanes = choose_bond_lanes(numerics.bond_lanes, m.n_points, m.max_bonds, device)
     threads = numerics.cpu_threads or (os.cpu_count() or 1)
-    common = {"lanes": lanes, "deterministic": numerics.deterministic}
+    common = {"lanes": lanes, "deterministic": numerics.deterministic,
+              "fast_math": numerics.fast_math and wp.get_device(device).is_cuda}
     if evaluates_pairs(numerics, lanes, device):
         n = m.n_points
         if m.stencil is not None:

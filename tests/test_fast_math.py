@@ -1,0 +1,42 @@
+"""numerics.fast_math: the CUDA bond forces with approximate square roots and divisions stay
+within a few float32 round-offs of the exact-rounding kernel; on the CPU the option changes
+nothing."""
+
+import numpy as np
+
+from warp_pd.kernels.bonds import eval_bond_forces
+
+from .conftest import Sim, make_scenario
+
+
+def accelerations(device, precision, fast_math):
+    # A block whose bonds are all strained elastically (|s| ~ 1e-4, below yield and failure):
+    # every bond contributes, none breaks or yields, so the kernels do the same work.
+    cfg = make_scenario(body={"points": [9, 8, 7], "spacing_m": 0.1},
+                        numerics={"precision": precision, "fast_math": fast_math})
+    sim = Sim(cfg, device)
+    model, state = sim.model, sim.state
+    rng = np.random.default_rng(11)
+    u = 1e-5 * rng.standard_normal((model.n_points, 3))
+    state.u.assign(u.astype(np.float32 if precision == "float32" else np.float64))
+    eval_bond_forces(model, state, sim.solver.plan)
+    assert int(state.broken_count.numpy().sum()) == 0
+    return state.acceleration().astype(np.float64)
+
+
+def test_fast_math_stays_within_a_few_round_offs(device):
+    exact = accelerations(device, "float64", False)  # the reference: float64, exact rounding
+    ieee = accelerations(device, "float32", False)
+    fast = accelerations(device, "float32", True)
+    if device == "cpu":
+        assert np.array_equal(fast, ieee)  # ignored there
+        return
+    # float32's error in a bond's stretch s = (r - r0)/r0 is the cancellation in r - r0: about
+    # 2 eps r0 / |r - r0| relative, eps = 2^-24 for exact rounding; the approximate square
+    # root and division (~2 ulp each) make it a few times that, so the error against float64
+    # may grow by a small factor, not by orders of magnitude.
+    rms = lambda a: float(np.sqrt(np.mean((a - exact) ** 2)))  # noqa: E731
+    scale = float(np.abs(exact).max())
+    assert rms(ieee) > 0.0 and not np.array_equal(fast, ieee)  # the approximate kernel did run
+    assert rms(fast) <= 8.0 * rms(ieee)
+    assert float(np.abs(fast - exact).max()) <= 1e-2 * scale
