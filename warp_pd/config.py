@@ -333,8 +333,9 @@ class Contact:
     skin_ratio: float = spec(
         "Verlet skin over the lattice spacing [-]: the contact pair list holds pairs within d_max + skin and is "
         "rebuilt once any point has moved half the skin since the last build", 0.3, check=in_range(0.01, 2.0))
-    pair_capacity: int = spec("most contact candidates a point's list holds; a run that needs more stops "
-                              "with an error naming this field [-]", 64, check=in_range(4, 1025))
+    pair_capacity: int = spec("most contact candidates a point's list holds, and points a cell of the search "
+                              "holds; a run that needs more stops with an error naming this field [-]", 64,
+                              check=in_range(4, 1025))
 
 
 @dataclass(frozen=True, kw_only=True)
