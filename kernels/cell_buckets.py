@@ -6,10 +6,11 @@ into one of `buckets` (a power of two) buckets of `capacity` entries; a point ta
 its bucket with an integer atomic. A query reads the 27 cells' buckets and keeps only the
 points whose own cell is the one asked for, so hash collisions cost time, never correctness.
 
-Why not wp.HashGrid: its build sorts, and the sort's scratch memory is allocated in the CUDA
-graph being captured, which a graph's conditional node (the list's rebuild, taken only when
-the skin asks for it) may not hold: the graph then fails to instantiate. These buckets need
-three plain kernels and no allocation, so the rebuild stays inside the graph.
+Why not wp.HashGrid: with its build (a radix sort whose scratch memory comes from Warp's
+allocator during the capture, memsets, device copies) inside the conditional node of the
+list's rebuild, taken only when the skin asks for it, the step's CUDA graph failed to
+instantiate on the H100 ('invalid argument'). These buckets are two plain kernels, with no
+allocation, memset or copy, so the rebuild holds nothing but kernels.
 
 The order within a bucket depends on the atomics' order; the contact list sorts each
 point's candidates (kernels/short_range.py), so nothing downstream depends on it. A bucket
