@@ -40,3 +40,28 @@ def test_fast_math_stays_within_a_few_round_offs(device):
     assert rms(ieee) > 0.0 and not np.array_equal(fast, ieee)  # the approximate kernel did run
     assert rms(fast) <= 8.0 * rms(ieee)
     assert float(np.abs(fast - exact).max()) <= 1e-2 * scale
+
+
+def test_fast_math_compiles_to_approximate_instructions():
+    # The kernel as NVRTC compiles it for the H100 (sm_90), no GPU needed: with the option the
+    # float32 square roots and divisions are the approximate PTX instructions, without it the
+    # exactly rounded ones.
+    import tempfile
+
+    import pytest
+    import warp as wp
+
+    from warp_pd.kernels.bonds import bond_force_kernel
+
+    def ptx(fast_math):
+        kernel = bond_force_kernel(wp.float32, True, True, True, True, False, fast_math=fast_math)
+        try:
+            path = wp.compile_aot_module(kernel.module, arch=90, use_ptx=True, module_dir=tempfile.mkdtemp())[0]
+        except Exception as e:  # a Warp build without NVRTC
+            pytest.skip(f"no CUDA compiler in this Warp: {e}")
+        return path.read_text()
+
+    exact, fast = ptx(False), ptx(True)
+    assert "sqrt.rn.f32" in exact and "div.rn.f32" in exact and "approx" not in exact
+    assert "sqrt.rn.f32" not in fast and "div.rn.f32" not in fast
+    assert "sqrt.approx" in fast and "div.approx" in fast
