@@ -65,3 +65,19 @@ def test_points_flung_far_away_keep_a_cell(device):
     assert int(grid.count.numpy().sum()) == 4 and int(grid.most.numpy()[0]) == 0
     with pytest.raises(ValueError, match="power of two"):
         new_cell_buckets(4, 0.5, 8, device, buckets=48)
+
+
+def test_the_memory_estimate_counts_the_contact_arrays(device):
+    from warp_pd import memory
+
+    # The estimate is what refuses a body too large before anything is allocated: with
+    # short-range contact it must cover every array of the pair list and its search.
+    cfg = make_scenario(body={"points": [9, 7, 5], "spacing_m": 0.1}, contact={"short_range": True})
+    pairs = Sim(cfg, device, 1).state.pairs
+    arrays = [pairs.positions, pairs.built_at, pairs.partner, pairs.bond_slot, pairs.count, pairs.rebuild,
+              pairs.builds, pairs.needed, pairs.buckets.count, pairs.buckets.points, pairs.buckets.most]
+    allocated = sum(a.capacity for a in arrays)
+    estimated = memory.contact_bytes(cfg, 9 * 7 * 5)
+    assert estimated == allocated - 16  # all but the four one-word counters (rebuild, builds, needed, most)
+    assert memory.estimate_bytes(cfg) - memory.estimate_bytes(make_scenario(body={"points": [9, 7, 5],
+                                                                                  "spacing_m": 0.1})) == estimated

@@ -30,7 +30,8 @@ def estimate_bytes(config: Scenario, layout: str = "explicit") -> int:
     partner index (4 B) and its neighbour search's scratch (4 B); in the stencil layout nothing
     (its surface factors and stability estimate read the stencil's tables); the plastic stretch
     (4 or 8 B) where the material yields, a flag (1 B) where it breaks and does not yield, the
-    surface factor where on; per point POINT_BYTES."""
+    surface factor where on; per point POINT_BYTES, and with short-range contact its list and
+    search (contact_bytes)."""
     body, mat = config.body, config.material
     n = int(np.prod(body.shape))
     wide = config.numerics.precision == "float64"
@@ -38,7 +39,21 @@ def estimate_bytes(config: Scenario, layout: str = "explicit") -> int:
     corrected = body.surface_correction != "none"
     per_bond = (8 if layout == "explicit" else 0) + (scalar if mat.plastic else 0)
     per_bond += (1 if mat.damage and not mat.plastic else 0) + (scalar if corrected else 0)
-    return n * family_size(body.horizon_ratio) * per_bond + n * (POINT_BYTES_FP64 if wide else POINT_BYTES_FP32)
+    per_point = POINT_BYTES_FP64 if wide else POINT_BYTES_FP32
+    return n * family_size(body.horizon_ratio) * per_bond + n * per_point + contact_bytes(config, n)
+
+
+def contact_bytes(config: Scenario, n: int) -> int:
+    """The short-range contact's arrays (kernels/short_range.py, kernels/cell_buckets.py) [bytes]:
+    per point its candidates' partners and bond slots (2 x 4 B x capacity), their count, the
+    positions at the build (float32 and the model's precision); the search's buckets, the first
+    power of two >= n (at least 64), each a count and `capacity` point indices."""
+    if not config.contact.short_range:
+        return 0
+    capacity = config.contact.pair_capacity
+    wide = config.numerics.precision == "float64"
+    buckets = max(64, 1 << max(n - 1, 0).bit_length())
+    return n * (8 * capacity + 4 + 12 + (24 if wide else 12)) + buckets * (4 + 4 * capacity)
 
 
 def choose_layout(config: Scenario, device: str) -> str:
