@@ -39,13 +39,26 @@ class CellBuckets:
     most: wp.array  # int32[1]: the most points any bucket had to take at a build
 
 
+    @property
+    def inv_cell(self) -> float:
+        """1 / cell edge [1/m]: one value for binning and for querying, so both see the same cells."""
+        return 1.0 / self.cell_m
+
+    @property
+    def mask(self) -> wp.uint32:
+        return wp.uint32(self.buckets - 1)
+
+
+def default_buckets(n_points: int) -> int:
+    """The first power of two >= n_points, at least 64 (a body's occupied cells are far fewer
+    than its points, so few cells share a bucket)."""
+    return max(64, 1 << max(n_points - 1, 0).bit_length())
+
+
 def new_cell_buckets(n_points: int, cell_m: float, capacity: int, device, buckets: int = 0) -> CellBuckets:
-    """Buckets for n_points: by default the first power of two >= n_points, at least 64 (a
-    body's occupied cells are far fewer than its points, so few cells share a bucket)."""
+    """Buckets for n_points, `default_buckets` of them unless a power of two is given."""
     if buckets <= 0:
-        buckets = 64
-        while buckets < n_points:
-            buckets *= 2
+        buckets = default_buckets(n_points)
     elif buckets & (buckets - 1):
         raise ValueError(f"the bucket count must be a power of two, not {buckets}")
     if buckets * capacity > 2**31 - 1:
@@ -96,5 +109,5 @@ def build_cell_buckets(grid: CellBuckets, positions: wp.array) -> None:
     device = positions.device
     wp.launch(clear_buckets, dim=grid.buckets, inputs=[grid.count], device=device)
     wp.launch(fill_buckets, dim=positions.shape[0],
-              inputs=[positions, 1.0 / grid.cell_m, wp.uint32(grid.buckets - 1), grid.capacity],
+              inputs=[positions, grid.inv_cell, grid.mask, grid.capacity],
               outputs=[grid.count, grid.points, grid.most], device=device)

@@ -85,7 +85,9 @@ def pair_list_kernels(scalar):
     def fill_pairs(
         positions: wp.array(dtype=wp.vec3),
         radius: float,
+        inv_cell: float,
         bucket_mask: wp.uint32,
+        bucket_capacity: wp.int32,
         bucket_count: wp.array(dtype=wp.int32),
         bucket_points: wp.array(dtype=wp.int32),
         capacity: wp.int32,
@@ -101,14 +103,13 @@ def pair_list_kernels(scalar):
         i = wp.tid()
         base = i * capacity
         p = positions[i]
-        inv_cell = 1.0 / radius  # the cells' edge is the radius: the 27 around p cover it
-        home = cell_of(p, inv_cell)
+        home = cell_of(p, inv_cell)  # the cells' edge is the radius: the 27 around p cover it
         c = int(0)
         for n in range(27):
             cell = home + wp.vec3i(n % 3 - 1, (n / 3) % 3 - 1, n / 9 - 1)
             b = bucket_of(cell, bucket_mask)
-            for e in range(wp.min(bucket_count[b], capacity)):
-                j = bucket_points[b * capacity + e]
+            for e in range(wp.min(bucket_count[b], bucket_capacity)):
+                j = bucket_points[b * bucket_capacity + e]
                 q = positions[j]
                 # Only the cell asked for: a bucket shared by several cells holds others too.
                 if j != i and cell_of(q, inv_cell) == cell and wp.length(q - p) <= radius:
@@ -220,10 +221,11 @@ def build_pair_list(model: ModelArrays, state: StateArrays) -> None:
     m, pl = model, state.pairs
     gather, fill, _ = pair_list_kernels(m.scalar)
     wp.launch(gather, dim=m.n_points, inputs=[m.x0, state.u], outputs=[pl.positions, pl.built_at], device=m.device)
-    build_cell_buckets(pl.buckets, pl.positions)
+    grid = pl.buckets
+    build_cell_buckets(grid, pl.positions)
     wp.launch(fill, dim=m.n_points,
-              inputs=[pl.positions, pl.radius_m, wp.uint32(pl.buckets.buckets - 1), pl.buckets.count,
-                      pl.buckets.points, pl.capacity, m.bond_partner, m.bond_count],
+              inputs=[pl.positions, pl.radius_m, grid.inv_cell, grid.mask, grid.capacity, grid.count, grid.points,
+                      pl.capacity, m.bond_partner, m.bond_count],
               outputs=[pl.partner, pl.bond_slot, pl.count, pl.needed, pl.rebuild, pl.builds], device=m.device)
 
 

@@ -10,6 +10,7 @@ import warp as wp
 
 from .config import Scenario
 from .errors import WarpPdError
+from .kernels.cell_buckets import default_buckets
 from .surface import bulk_offsets
 
 # Bytes per point: x0, u, v (3 x 4 B each at fp32, 8 B at fp64), the lanes' accelerations
@@ -46,13 +47,13 @@ def estimate_bytes(config: Scenario, layout: str = "explicit") -> int:
 def contact_bytes(config: Scenario, n: int) -> int:
     """The short-range contact's arrays (kernels/short_range.py, kernels/cell_buckets.py) [bytes]:
     per point its candidates' partners and bond slots (2 x 4 B x capacity), their count, the
-    positions at the build (float32 and the model's precision); the search's buckets, the first
-    power of two >= n (at least 64), each a count and `capacity` point indices."""
+    positions at the build (float32 and the model's precision); the search's buckets,
+    `default_buckets(n)`, each a count and `capacity` point indices."""
     if not config.contact.short_range:
         return 0
     capacity = config.contact.pair_capacity
     wide = config.numerics.precision == "float64"
-    buckets = max(64, 1 << max(n - 1, 0).bit_length())
+    buckets = default_buckets(n)
     return n * (8 * capacity + 4 + 12 + (24 if wide else 12)) + buckets * (4 + 4 * capacity)
 
 
