@@ -82,3 +82,16 @@ def test_automatic_bond_lanes(device):
         expected = lanes if device.startswith("cuda") else 1
         assert choose_bond_lanes(0, n, max_bonds, device) == expected
         assert choose_bond_lanes(16, n, max_bonds, device) == 16  # an explicit request stands
+
+
+def test_a_lammps_that_does_not_load_is_skipped_with_a_warning(monkeypatch):
+    # An installed `lammps` module whose shared library cannot be opened (libmpi missing) must
+    # not end the bench after its own timings: the baseline is skipped, and the user told why.
+    import warp_pd.bench_baselines as baselines
+
+    def broken_lammps(cmdargs):
+        raise OSError("libmpi.so.12: cannot open shared object file")
+
+    monkeypatch.setattr(baselines, "_load_lammps", lambda: broken_lammps)
+    with pytest.warns(RuntimeWarning, match="libmpi.so.12"):
+        assert baselines.lammps_baseline(block_scenario(1000, "float32"), bonds=1) is None

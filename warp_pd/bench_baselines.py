@@ -8,6 +8,7 @@ import ctypes
 import os
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -118,7 +119,12 @@ def lammps_baseline(config: Scenario, bonds: int, min_time_s: float = 1.0, threa
     delta = body.horizon_ratio * dx * (1 + 1e-6)
     c = 18.0 * mat.bulk_modulus_Pa / (np.pi * (body.horizon_ratio * dx) ** 4)
     s0, _ = config.critical_stretch()
-    lmp = lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite", "-sf", "omp", "-pk", "omp", str(threads)])
+    try:
+        lmp = lammps(cmdargs=["-log", "none", "-screen", "none", "-nocite", "-sf", "omp", "-pk", "omp", str(threads)])
+    except OSError as err:  # the module imports, its shared library (or libmpi) does not load
+        warnings.warn(f"LAMMPS is installed but its library does not load ({err}); the LAMMPS baseline is "
+                      "skipped (reinstall it with `pip install 'lammps[mpi]'`)", RuntimeWarning, stacklevel=2)
+        return None
     half = [0.5 * PRECOMPRESSION * n * dx for n in (nx, ny, nz)]
     lmp.commands_string(f"""
 units si
