@@ -38,7 +38,6 @@ class CellBuckets:
     points: wp.array  # int32 (buckets * capacity): point indices, bucket-major
     most: wp.array  # int32[1]: the most points any bucket had to take at a build
 
-
     @property
     def inv_cell(self) -> float:
         """1 / cell edge [1/m]: one value for binning and for querying, so both see the same cells."""

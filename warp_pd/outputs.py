@@ -85,6 +85,12 @@ class SeriesFlush(Operation):
         self.record.append(cols)
         self.writer.append(cols)
 
+    def write_through(self, span: Span) -> None:
+        """Flush, then wait until results.h5 holds every row (the writer appends on a thread of
+        its own): what a stop or a failure leaves behind is complete before it is reported."""
+        self.act(span)
+        self.writer.wait()
+
 
 class FiniteCheck(Operation):
     """Stops the run once a displacement became NaN or inf."""

@@ -229,8 +229,7 @@ class Run:
             raise
         except BaseException:
             try:
-                flush.act(span)  # keep what the device computed since the last flush
-                writer.wait()
+                flush.write_through(span)  # keep what the device computed since the last flush
             except WarpPdError:  # that write fails too (a full disk): the first error says why
                 pass
             raise
@@ -243,8 +242,7 @@ class Run:
         return summary
 
     def _stop(self, stop: StopRequest, flush: SeriesFlush, checkpoints: Checkpoints, span: Span, out: Path) -> None:
-        flush.act(span)
-        flush.writer.wait()  # results.h5 complete before the stop is reported
+        flush.write_through(span)
         checkpoints.save(span.done)
         raise Interrupted(
             f"stopped by {stop.signal_name} at step {span.done:,} of {span.planned:,} "
