@@ -10,7 +10,8 @@ The copies compute wrong forces; they exist only to be timed.
 - dead evaluated: broken bonds are evaluated like intact ones instead of skipped.
 
 The state is the block after `--settle` steps from the bench's precompression, where it no
-longer breaks or yields, so every launch does the same work.
+longer breaks or yields, so every launch does the same work. Each round also times ten whole
+steps with the shipped kernel, for the pair launch's share of a step.
 """
 import argparse
 import dataclasses
@@ -75,6 +76,7 @@ config = block_scenario(args.size, "float32")
 config = dataclasses.replace(config, numerics=dataclasses.replace(config.numerics, cpu_threads=args.threads))
 model = build_model(config, "cpu")
 times = {name: [] for name in variants}
+step_ms = []  # the whole step, shipped kernel, timed in the same rounds
 with Solver(model, config.numerics, config.output.series_every_steps) as solver:
     state = solver.new_state(history_rows=200)
     _precompress(model, state)
@@ -94,10 +96,16 @@ with Solver(model, config.numerics, config.output.series_every_steps) as solver:
             for _ in range(10):
                 bonds.eval_pair_forces(model, state, solver.plan)
             times[name].append((time.perf_counter() - t0) / 10 * 1e3)
-    bonds.pair_force_kernel = variants["shipped"]
+        bonds.pair_force_kernel = variants["shipped"]
+        t0 = time.perf_counter()
+        for _ in range(10):
+            solver.step(state, config.time.dt_s)  # the settled block: the same work every step
+        step_ms.append((time.perf_counter() - t0) / 10 * 1e3)
 
 print(f"block of {model.n_points:,} points, {model.n_bonds:,} directed bonds, {dead:,} of them broken; "
       f"{args.threads} thread(s), {args.rounds} rounds of 10 launches each in turn")
+print(f"whole step with the shipped kernel: min {min(step_ms):.3f} ms, median {np.median(step_ms):.3f} ms; "
+      f"the shipped pair launch is {min(times['shipped']) / min(step_ms):.0%} of it (mins)")
 print("| kernel | ms per launch, min | median | min against shipped |")
 print("|---|---|---|---|")
 base = min(times["shipped"])
