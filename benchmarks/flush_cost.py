@@ -13,7 +13,7 @@ import time
 import h5py
 import numpy as np
 
-from warp_pd.config import builtin_text, load_scenario_text
+from warp_pd.config import load_scenario
 from warp_pd.io.hdf5_writer import SeriesWriter
 from warp_pd.runner import RunOptions, run_scenario
 
@@ -24,8 +24,7 @@ args = ap.parse_args()
 
 # The ice case's datasets and units, from a run of two steps.
 out = pathlib.Path(tempfile.mkdtemp())
-text = builtin_text("ice_column").replace("duration_s = 10.0", "duration_s = 0.0002")
-run_scenario(load_scenario_text(text, "ice_column"), RunOptions(device="cpu", out_dir=out / "r", quiet=True))
+run_scenario(load_scenario("ice_column", ["time.duration_s=0.0002"]), RunOptions(device="cpu", out_dir=out / "r", quiet=True))
 with h5py.File(out / "r" / "results.h5", "r") as f:
     units = {}
 

@@ -2,9 +2,13 @@
 within a few float32 round-offs of the exact-rounding kernel; on the CPU the option changes
 nothing."""
 
-import numpy as np
+import tempfile
 
-from warp_pd.kernels.bonds import eval_bond_forces
+import numpy as np
+import pytest
+import warp as wp
+
+from warp_pd.kernels.bonds import bond_force_kernel, eval_bond_forces
 
 from .conftest import Sim, make_scenario
 
@@ -46,13 +50,6 @@ def test_fast_math_compiles_to_approximate_instructions():
     # The kernel as NVRTC compiles it for the H100 (sm_90), no GPU needed: with the option the
     # float32 square roots and divisions are the approximate PTX instructions, without it the
     # exactly rounded ones.
-    import tempfile
-
-    import pytest
-    import warp as wp
-
-    from warp_pd.kernels.bonds import bond_force_kernel
-
     def ptx(fast_math):
         kernel = bond_force_kernel(wp.float32, True, True, True, True, False, fast_math=fast_math)
         try:
