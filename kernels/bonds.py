@@ -28,6 +28,7 @@ import warp as wp
 from .finish import last_to_finish
 from .fixed_point import damage_quanta
 from .launch import LaunchPlan, launch, launch_together
+from .packets import pack_kernels, packet_force_kernel
 from .pairs import pair_force_kernel
 from .stencil import cell_class, cell_shift, lattice_cell, position_func
 from .structure import Structures, advance_func, structures_of
@@ -208,7 +209,7 @@ _NO_STRUCTURES = Structures()  # the argument of a launch without the tail (neve
 
 def takes_tail(plan: LaunchPlan) -> bool:
     """Whether the bond forces are one launch, which the structures' update can end."""
-    return plan.pair_plan is None and len(plan.partition_bounds) == 2
+    return plan.pair_plan is None and plan.packet_plan is None and len(plan.partition_bounds) == 2
 
 
 def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
@@ -224,6 +225,9 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
     are plain adds), summed later in a fixed order, so results do not depend on the timing.
     """
     m = model
+    if plan.packet_plan is not None:
+        eval_packet_forces(m, state, plan)
+        return
     if plan.pair_plan is not None:
         eval_pair_forces(m, state, plan)
         return
@@ -275,3 +279,31 @@ def eval_pair_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -
 
     for launches in plan.pair_plan.phases:
         launch_together(plan.pool, launch_band, launches)
+
+
+def eval_packet_forces(model, state, plan) -> None:
+    """acc <- the bond forces over density, through the packets: pack u, the bands of each phase
+    on the CPU threads at once (the phases one after the other), unpack."""
+    m, pk = model, plan.packet_plan
+    pack, unpack = pack_kernels(m.scalar)
+    d = m.device
+    launch(pack, m.n_points, [state.u, pk.point_lane], [pk.u_lanes], d, state)
+    kernel = packet_force_kernel(m.scalar, m.parabolic, m.breaks_in_compression, m.unbreakable is not None,
+                                 pk.reach_x)
+    unbreakable = m.unbreakable if m.unbreakable is not None else _no_marks(d)
+    inputs = [pk.x0, pk.u, pk.group, pk.delta, pk.linear, pk.own, pk.rev, pk.point_id, m.bond_count, unbreakable,
+              pk.flat(state.plastic_stretch), m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc,
+              m.s_yield, pk.halo]
+    outputs = [pk.acc_own, pk.acc_partner, state.broken_count, state.broken_total, state.damage_sum]
+
+    def launch_band(order):
+        launch(kernel, order.shape[0], inputs + [order, pk.band_size], outputs, d, state)
+
+    for launches in pk.phases:
+        launch_together(plan.pool, launch_band, launches)
+    launch(unpack, m.n_points, [pk.point_lane, pk.own_lanes, pk.partner_lanes], [state.acc], d, state)
+
+
+@functools.cache
+def _no_marks(device):
+    return wp.zeros(1, dtype=wp.uint8, device=device)

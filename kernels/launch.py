@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import warp as wp
 
+from .packets import PacketPlan
 from .pairs import PairPlan
 
 
@@ -24,10 +25,13 @@ class LaunchPlan:
     pool: ThreadPoolExecutor | None  # threads launching the CPU ranges or bands; None on CUDA or one range
     deterministic: bool  # the energy series' float atomics in Warp's deterministic mode (numerics.deterministic)
     fast_math: bool = False  # CUDA bond forces with approximate sqrt and division (numerics.fast_math)
+    packet_plan: PacketPlan | None = None  # CPU: packets of points for SIMD bond forces
 
     @property
     def partitions(self) -> int:
         """Slots of the broken-bond counters: one per band or range of points."""
+        if self.packet_plan is not None:
+            return self.packet_plan.n_bands
         return self.pair_plan.n_bands if self.pair_plan is not None else len(self.partition_bounds) - 1
 
     def close(self) -> None:

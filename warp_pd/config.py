@@ -297,9 +297,11 @@ class Numerics:
         "CUDA: add the energy series' sums (output.energy_series) in Warp's deterministic mode; the step "
         "itself is bit-identical run to run on every device (fixed-point contact and damage sums)", False)
     bond_evaluation: str = spec(
-        "'pairs': each bond evaluated once for both ends (CPU only, half the arithmetic); 'directed': "
-        "once from each end (any device); 'auto': pairs on the CPU, directed on CUDA", "auto",
-        choices=("auto", "pairs", "directed"))
+        "'pairs': each bond evaluated once for both ends (CPU only, half the arithmetic); 'packets': as "
+        "pairs, eight points at a time in SIMD registers (CPU only; bodies that fill a lattice box, the MP + "
+        "damage law; forces equal to pairs' to round-off); 'directed': once from each end (any device); "
+        "'auto': pairs on the CPU, directed on CUDA", "auto",
+        choices=("auto", "pairs", "packets", "directed"))
     bond_layout: str = spec(
         "'stencil': a point's partners and their reference positions from the lattice index (no stored "
         "partner: 4 B less per bond); 'explicit': stored per bond; 'auto': explicit where "

@@ -116,12 +116,13 @@ def evaluates_pairs(numerics: Numerics, lanes: int, device: str) -> bool:
     """Whether each bond is evaluated once for both ends (numerics.bond_evaluation)."""
     mode = numerics.bond_evaluation
     if wp.get_device(device).is_cuda:
-        if mode == "pairs":
-            raise ConfigError("numerics.bond_evaluation", "'pairs' runs on the CPU only; use 'auto' or 'directed'")
+        if mode in ("pairs", "packets"):
+            raise ConfigError("numerics.bond_evaluation", f"'{mode}' runs on the CPU only; use 'auto' or 'directed'")
         return False
-    if mode == "pairs" and lanes > 1:
-        raise ConfigError("numerics.bond_evaluation", "'pairs' takes one thread a point: set numerics.bond_lanes to 0 or 1")
-    return mode == "pairs" or (mode == "auto" and lanes == 1)
+    if mode in ("pairs", "packets") and lanes > 1:
+        raise ConfigError("numerics.bond_evaluation", f"'{mode}' takes one thread a point: set numerics.bond_lanes "
+                                                      "to 0 or 1")
+    return mode in ("pairs", "packets") or (mode == "auto" and lanes == 1)
 
 
 def plan_launches(model, numerics: Numerics) -> LaunchPlan:
@@ -131,6 +132,12 @@ def plan_launches(model, numerics: Numerics) -> LaunchPlan:
     threads = numerics.cpu_threads or (os.cpu_count() or 1)
     common = {"lanes": lanes, "deterministic": numerics.deterministic,
               "fast_math": numerics.fast_math and wp.get_device(device).is_cuda}
+    if evaluates_pairs(numerics, lanes, device) and numerics.bond_evaluation == "packets":
+        from .packet_plan import plan_packets  # which builds on this module's band planner
+        packets = plan_packets(m, threads)
+        pool = ThreadPoolExecutor(max_workers=threads) if threads > 1 and packets.n_bands > 1 else None
+        return LaunchPlan(partition_bounds=[0, m.n_points], pair_plan=None, packet_plan=packets, pool=pool,
+                          cpu_threads=threads if pool is not None else 1, **common)
     if evaluates_pairs(numerics, lanes, device):
         n = m.n_points
         if m.stencil is not None:

@@ -1,0 +1,331 @@
+"""Bond forces on the CPU in packets of eight points along x, so that the bond law runs in SIMD
+registers (AVX: eight float32 lanes).
+
+The pair kernel (kernels/pairs.py) walks one point's bonds at a time: scalar arithmetic, one
+square root after another. On a full lattice box every point of a packet, points (a..a+7, b, c),
+has its partner across the same offset (dx, dy, dz) in the same relative place: the packet of
+row (b + dy, c + dz), shifted by dx lanes and spilling into the packet beside it. So the
+reference positions and displacements are kept as packets (per axis, eight values of
+consecutive x in one vector; rows padded to whole packets, ghost lanes have no bonds), and each
+offset is evaluated for eight bonds at once with the lane shift fixed at compile time.
+
+The bond state stays where every other kernel, the checkpoints and the outputs read it: the
+per-slot plastic stretch. Tables give, per offset and lane, the flat index of the bond's slot at
+its lower end and of its reverse slot at the upper end (-1: no bond). A packet reads its eight
+stretches, and writes both slots only of a bond that breaks or yields, as the pair kernel does.
+Forces go to per-packet sums, the partner's half shifted back into its packets; `unpack`
+turns them into the per-point acceleration.
+
+Threads: packets are cut into bands and phases exactly like the pair kernel's points (a packet
+writes only into its own and later packets within the stencil's reach). The counts of broken
+bonds are integers, so they are exact in any order; the forces are sums in a fixed order, the
+same bits on 1 or 16 threads, but not the pair kernel's order: the two agree to round-off.
+"""
+
+
+import functools
+from dataclasses import dataclass, field
+
+import warp as wp
+
+from .fixed_point import damage_quanta
+from .types import BROKEN_BELOW, BROKEN_STRETCH, HELD_ELASTIC
+
+LANES = 8  # points per packet: one AVX register of float32
+
+
+def packet_types(scalar):
+    return wp.types.vector(LANES, scalar), wp.types.vector(LANES, wp.int32)
+
+
+@dataclass
+class PacketPlan:
+    """The packet layout of a lattice box and the bands its launches walk."""
+
+    reach_x: int  # largest |dx| of the stencil [lattice steps]
+    halo: int  # packets before the first real one (and after the last), never evaluated
+    n_packets: int  # real packets (rows x packets per row)
+    group: wp.array  # int32 (2 reach_x + 2): offsets of dx = g - reach_x are group[g]..group[g+1]-1
+    delta: wp.array  # int32 per upper offset: packet distance to the partner's row
+    linear: wp.array  # int32 per upper offset: j - i
+    own: wp.array  # vec8i (offsets, packets + 2 halo): flat index of the lower end's slot, -1 none
+    rev: wp.array  # vec8i, the same shape: flat index of the upper end's slot
+    point_id: wp.array  # vec8i per packet: the point in each lane, -1 for ghost lanes
+    point_lane: wp.array  # int32 per point: its packet x LANES + lane
+    x0: wp.array  # vecN (3, packets + 2 halo): reference positions per axis [m]
+    u: wp.array  # vecN, the same shape: displacements, packed each step [m]
+    acc_own: wp.array  # vecN, the same shape: forces on the lower ends / density [m/s^2]
+    acc_partner: wp.array  # vecN, the same shape: forces on the upper ends / density [m/s^2]
+    band_size: int  # packets per band
+    n_bands: int
+    phases: list[list[wp.array]]  # [phase][launch] int32 packet numbers (from 0, halo not counted)
+    flat_views: dict = field(default_factory=dict)  # id(plastic stretch) -> (array, its flat view)
+
+    def __post_init__(self):
+        # the same memory as (3, packets x LANES) scalars, for the per-point pack and unpack
+        self.u_lanes, self.own_lanes, self.partner_lanes = (lanes_of(a) for a in (self.u, self.acc_own,
+                                                                                  self.acc_partner))
+
+    def flat(self, array: wp.array) -> wp.array:
+        """The per-slot array as one flat run of its memory (entry k slot_stride + i point_stride)."""
+        key = id(array)
+        if key not in self.flat_views:
+            view = wp.array(ptr=array.ptr, dtype=array.dtype, shape=(array.size,), device=array.device, copy=False)
+            self.flat_views[key] = (array, view)  # the array kept alive, so its id is not reused
+        return self.flat_views[key][1]
+
+
+def lanes_of(packets: wp.array) -> wp.array:
+    """A (3, packets) array of LANES-vectors as (3, packets x LANES) scalars: the same memory."""
+    scalar = packets.dtype._wp_scalar_type_
+    return wp.array(ptr=packets.ptr, dtype=scalar, shape=(packets.shape[0], packets.shape[1] * LANES),
+                    device=packets.device, copy=False)
+
+
+@functools.cache
+def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, protected_points: bool, reach_x: int):
+    """The MP + damage law (broken bonds marked in the plastic stretch) on packets."""
+    vecn, veci = packet_types(scalar)
+    groups = 2 * reach_x + 1
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def packet_forces(
+        x0: wp.array2d(dtype=vecn),
+        u: wp.array2d(dtype=vecn),
+        group: wp.array(dtype=wp.int32),
+        delta: wp.array(dtype=wp.int32),
+        linear: wp.array(dtype=wp.int32),
+        own: wp.array2d(dtype=veci),
+        rev: wp.array2d(dtype=veci),
+        point_id: wp.array(dtype=veci),
+        bond_count: wp.array(dtype=wp.int32),
+        unbreakable: wp.array(dtype=wp.uint8),
+        stretch: wp.array(dtype=scalar),  # the plastic stretch, flat
+        c0: scalar,
+        inv_delta2: scalar,
+        volume: scalar,
+        inv_density: scalar,
+        s0: scalar,
+        sc: scalar,
+        s_yield: scalar,
+        halo: wp.int32,
+        order: wp.array(dtype=wp.int32),
+        band_size: wp.int32,
+        acc_own: wp.array2d(dtype=vecn),
+        acc_partner: wp.array2d(dtype=vecn),
+        broken: wp.array(dtype=wp.int32),
+        broken_total: wp.array(dtype=wp.int64),
+        damage_sum: wp.array(dtype=wp.int64),
+    ):
+        packet = order[wp.tid()]
+        p = packet + halo
+        xa = x0[0, p]
+        ya = x0[1, p]
+        za = x0[2, p]
+        ua = u[0, p]
+        va = u[1, p]
+        wa = u[2, p]
+        ids = point_id[p]
+        fxa = vecn()
+        fya = vecn()
+        fza = vecn()
+        newly = veci()
+        quanta = wp.int64(0)
+        for g in range(wp.static(groups)):
+            for m in range(group[g], group[g + 1]):
+                slots = own[m, p]
+                sp = vecn()
+                lowest = scalar(BROKEN_STRETCH)
+                for l in range(wp.static(LANES)):
+                    sp[l] = wp.where(slots[l] >= 0, stretch[wp.max(slots[l], 0)], scalar(BROKEN_STRETCH))
+                    lowest = wp.min(lowest, sp[l])
+                if lowest >= scalar(BROKEN_BELOW):
+                    continue  # no intact bond in the packet
+                # The partner of lane l is lane l + dx of packet q (dx = g - reach_x), spilling
+                # into the packet after (dx > 0) or before (dx < 0).
+                q = p + delta[m]
+                lo = q
+                hi = q
+                if wp.static(g - reach_x > 0):
+                    hi = q + 1
+                if wp.static(g - reach_x < 0):
+                    lo = q - 1
+                xb = vecn()
+                yb = vecn()
+                zb = vecn()
+                ub = vecn()
+                vb = vecn()
+                wb = vecn()
+                x_lo = x0[0, lo]
+                y_lo = x0[1, lo]
+                z_lo = x0[2, lo]
+                u_lo = u[0, lo]
+                v_lo = u[1, lo]
+                w_lo = u[2, lo]
+                x_q = x0[0, q]
+                y_q = x0[1, q]
+                z_q = x0[2, q]
+                u_q = u[0, q]
+                v_q = u[1, q]
+                w_q = u[2, q]
+                x_hi = x0[0, hi]
+                y_hi = x0[1, hi]
+                z_hi = x0[2, hi]
+                u_hi = u[0, hi]
+                v_hi = u[1, hi]
+                w_hi = u[2, hi]
+                for l in range(wp.static(LANES)):
+                    # lane l + dx of q; below 0 from packet `lo` (dx < 0), from LANES up from `hi`
+                    if wp.static(l + g - reach_x >= LANES):
+                        xb[l] = x_hi[wp.static(l + g - reach_x - LANES)]
+                        yb[l] = y_hi[wp.static(l + g - reach_x - LANES)]
+                        zb[l] = z_hi[wp.static(l + g - reach_x - LANES)]
+                        ub[l] = u_hi[wp.static(l + g - reach_x - LANES)]
+                        vb[l] = v_hi[wp.static(l + g - reach_x - LANES)]
+                        wb[l] = w_hi[wp.static(l + g - reach_x - LANES)]
+                    elif wp.static(l + g - reach_x < 0):
+                        xb[l] = x_lo[wp.static(l + g - reach_x + LANES)]
+                        yb[l] = y_lo[wp.static(l + g - reach_x + LANES)]
+                        zb[l] = z_lo[wp.static(l + g - reach_x + LANES)]
+                        ub[l] = u_lo[wp.static(l + g - reach_x + LANES)]
+                        vb[l] = v_lo[wp.static(l + g - reach_x + LANES)]
+                        wb[l] = w_lo[wp.static(l + g - reach_x + LANES)]
+                    else:
+                        xb[l] = x_q[wp.static(l + g - reach_x)]
+                        yb[l] = y_q[wp.static(l + g - reach_x)]
+                        zb[l] = z_q[wp.static(l + g - reach_x)]
+                        ub[l] = u_q[wp.static(l + g - reach_x)]
+                        vb[l] = v_q[wp.static(l + g - reach_x)]
+                        wb[l] = w_q[wp.static(l + g - reach_x)]
+                ex = xb - xa
+                ey = yb - ya
+                ez = zb - za
+                yx = ex + (ub - ua)
+                yy = ey + (vb - va)
+                yz = ez + (wb - wa)
+                held = veci()
+                if wp.static(protected_points):
+                    for l in range(wp.static(LANES)):
+                        if slots[l] >= 0:
+                            i = ids[l]
+                            j = i + linear[m]
+                            held[l] = wp.int32(unbreakable[i]) * 4 + wp.int32(unbreakable[j])
+                gain = vecn()
+                new_sp = vecn()
+                changed = int(0)
+                for l in range(wp.static(LANES)):
+                    r0 = wp.sqrt(ex[l] * ex[l] + ey[l] * ey[l] + ez[l] * ez[l])
+                    r = wp.sqrt(yx[l] * yx[l] + yy[l] * yy[l] + yz[l] * yz[l])
+                    s = (r - r0) / r0
+                    # integer selects, not branches or bools, so that the eight lanes stay one SIMD block
+                    live = wp.where(sp[l] < scalar(BROKEN_BELOW), 1, 0)
+                    over = wp.where(s >= s0, 1, 0)
+                    if wp.static(breaks_in_compression):
+                        over = wp.where(s <= sc, 1, over)
+                    if wp.static(protected_points):
+                        over = wp.where(held[l] == 0, over, 0)
+                    broke = live * over
+                    # Ice yields only in compression: s_p follows s so that s - s_p = -s_Y.
+                    yields = wp.where(s - sp[l] < -s_yield, live - broke, 0)
+                    if wp.static(protected_points):
+                        yields = wp.where(held[l] / 4 == HELD_ELASTIC, 0, wp.where(held[l] % 4 == HELD_ELASTIC, 0, yields))
+                    plastic = wp.where(yields != 0, s + s_yield, sp[l])
+                    new_sp[l] = wp.where(broke != 0, scalar(BROKEN_STRETCH), plastic)
+                    c = c0
+                    if wp.static(parabolic):
+                        c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
+                    pulls = wp.where(r > scalar(0.0), live - broke, 0)
+                    gain[l] = wp.where(pulls != 0, c * (s - plastic) * volume / r * inv_density, scalar(0.0))
+                    newly[l] = newly[l] + broke
+                    changed += wp.where(new_sp[l] != sp[l], 1, 0)
+                fx = wp.cw_mul(gain, yx)
+                fy = wp.cw_mul(gain, yy)
+                fz = wp.cw_mul(gain, yz)
+                fxa += fx
+                fya += fy
+                fza += fz
+                # the partner's half, shifted back to its lanes
+                bx = acc_partner[0, lo]
+                by = acc_partner[1, lo]
+                bz = acc_partner[2, lo]
+                for l in range(wp.static(LANES)):
+                    if wp.static(g - reach_x >= 0 and l + g - reach_x < LANES):
+                        bx[wp.static(l + g - reach_x)] -= fx[l]
+                        by[wp.static(l + g - reach_x)] -= fy[l]
+                        bz[wp.static(l + g - reach_x)] -= fz[l]
+                    if wp.static(g - reach_x < 0 and l + g - reach_x < 0):
+                        bx[wp.static(l + g - reach_x + LANES)] -= fx[l]
+                        by[wp.static(l + g - reach_x + LANES)] -= fy[l]
+                        bz[wp.static(l + g - reach_x + LANES)] -= fz[l]
+                acc_partner[0, lo] = bx
+                acc_partner[1, lo] = by
+                acc_partner[2, lo] = bz
+                if wp.static(g != reach_x):
+                    bx = acc_partner[0, hi]
+                    by = acc_partner[1, hi]
+                    bz = acc_partner[2, hi]
+                    for l in range(wp.static(LANES)):
+                        if wp.static(g - reach_x > 0 and l + g - reach_x >= LANES):
+                            bx[wp.static(l + g - reach_x - LANES)] -= fx[l]
+                            by[wp.static(l + g - reach_x - LANES)] -= fy[l]
+                            bz[wp.static(l + g - reach_x - LANES)] -= fz[l]
+                        if wp.static(g - reach_x < 0 and l + g - reach_x >= 0):
+                            bx[wp.static(l + g - reach_x)] -= fx[l]
+                            by[wp.static(l + g - reach_x)] -= fy[l]
+                            bz[wp.static(l + g - reach_x)] -= fz[l]
+                    acc_partner[0, hi] = bx
+                    acc_partner[1, hi] = by
+                    acc_partner[2, hi] = bz
+                if changed > 0:  # a break or a yield (rare): both directed slots, as the pair kernel
+                    for l in range(wp.static(LANES)):
+                        if new_sp[l] != sp[l]:
+                            stretch[slots[l]] = new_sp[l]
+                            stretch[rev[m, p][l]] = new_sp[l]
+                            if new_sp[l] >= scalar(BROKEN_BELOW):
+                                j = ids[l] + linear[m]
+                                broken[j] = broken[j] + 1
+                                quanta += damage_quanta(1, bond_count[j])
+        acc_own[0, p] = fxa
+        acc_own[1, p] = fya
+        acc_own[2, p] = fza
+        total = int(0)
+        for l in range(wp.static(LANES)):
+            if newly[l] > 0:
+                i = ids[l]
+                broken[i] = broken[i] + newly[l]
+                quanta += damage_quanta(newly[l], bond_count[i])
+                total += newly[l]
+        if total > 0:
+            band = packet / band_size
+            broken_total[band] = broken_total[band] + wp.int64(2 * total)  # directed bonds, as on CUDA
+            damage_sum[band] = damage_sum[band] + quanta
+
+    return packet_forces
+
+
+@functools.cache
+def pack_kernels(scalar):
+    vec3 = wp.types.vector(3, scalar)
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def pack(u: wp.array(dtype=vec3), point_lane: wp.array(dtype=wp.int32), lanes: wp.array2d(dtype=scalar)):
+        i = wp.tid()
+        at = point_lane[i]
+        d = u[i]
+        lanes[0, at] = d[0]
+        lanes[1, at] = d[1]
+        lanes[2, at] = d[2]
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def unpack(point_lane: wp.array(dtype=wp.int32), own: wp.array2d(dtype=scalar), partner: wp.array2d(dtype=scalar),
+               acc: wp.array(dtype=vec3)):
+        """acc = both halves; the partner sums zeroed for the next step."""
+        i = wp.tid()
+        at = point_lane[i]
+        acc[i] = vec3(own[0, at] + partner[0, at], own[1, at] + partner[1, at], own[2, at] + partner[2, at])
+        partner[0, at] = scalar(0.0)
+        partner[1, at] = scalar(0.0)
+        partner[2, at] = scalar(0.0)
+
+    return pack, unpack
+
