@@ -1,43 +1,61 @@
-"""One evaluation of the packet kernel (numerics.bond_evaluation = packets) against the pair kernel
-on the same settled state: forces, breaks and stretch, then both timed (one thread)."""
-import dataclasses, time, os
+"""The packet kernel (numerics.bond_evaluation = 'packets') against the pair kernel on one settled
+state of the bench's block: the forces, breaks and stretches of one evaluation from the same
+state, then both evaluations timed in turn on one thread.
+
+    python benchmarks/packet_forces_check.py --size 10000 --settle 300 --rounds 5
+"""
+import argparse
+import dataclasses
+import time
+
 import numpy as np
 import warp as wp
+
 from warp_pd.warp_start import quiet_warp
-quiet_warp(); wp.init()
-import warp_pd.kernels.bonds as bonds
-from warp_pd.bench import _precompress, block_scenario
-from warp_pd.model import build_model
-from warp_pd.solver import Solver
-from warp_pd.packet_plan import plan_packets
-size = int(os.environ.get("SIZE", "10000")); steps = int(os.environ.get("STEPS", "300"))
-config = block_scenario(size, "float32")
-config = dataclasses.replace(config, numerics=dataclasses.replace(config.numerics, cpu_threads=1, bond_evaluation="pairs"))
+
+quiet_warp()
+wp.init()
+from warp_pd.bench import _precompress, block_scenario  # noqa: E402
+from warp_pd.kernels.bonds import eval_bond_forces  # noqa: E402
+from warp_pd.model import build_model  # noqa: E402
+from warp_pd.packet_plan import plan_packets  # noqa: E402
+from warp_pd.solver import Solver  # noqa: E402
+
+ap = argparse.ArgumentParser()
+ap.add_argument("--size", type=int, default=10000, help="block size [points]")
+ap.add_argument("--settle", type=int, default=300, help="steps (pair kernel) before the comparison")
+ap.add_argument("--rounds", type=int, default=5)
+args = ap.parse_args()
+
+config = block_scenario(args.size, "float32")
+config = dataclasses.replace(config, numerics=dataclasses.replace(config.numerics, cpu_threads=1,
+                                                                  bond_evaluation="pairs"))
 model = build_model(config, "cpu")
 with Solver(model, config.numerics, config.output.series_every_steps) as solver:
     state = solver.new_state(history_rows=200)
     _precompress(model, state)
-    for _ in range(steps):
+    for _ in range(args.settle):
         solver.step(state, config.time.dt_s)
-    sp0 = state.plastic_stretch.numpy().copy(); bc0 = state.broken_count.numpy().copy()
-    bonds.eval_pair_forces(model, state, solver.plan)
-    a1 = state.acc.numpy().copy(); s1 = state.plastic_stretch.numpy().copy(); b1 = state.broken_count.numpy().copy()
-    t1 = int(state.broken_total.numpy().sum()); d1 = int(state.damage_sum.numpy().sum())
-    state.plastic_stretch.assign(sp0); state.broken_count.assign(bc0)
-    pk = plan_packets(model, 1)
-    plan = dataclasses.replace(solver.plan, packet_plan=pk, pool=None)
-    state.broken_total.zero_(); state.damage_sum.zero_()
-    state.broken_total = wp.zeros(pk.n_bands, dtype=wp.int64, device="cpu"); state.damage_sum = wp.zeros(pk.n_bands, dtype=wp.int64, device="cpu")
-    bonds.eval_packet_forces(model, state, plan)
-    a2 = state.acc.numpy().copy(); s2 = state.plastic_stretch.numpy().copy(); b2 = state.broken_count.numpy().copy()
-    print("acc rel", np.abs(a1 - a2).max() / np.abs(a1).max(), "broken new pairs", int((b1 - bc0).sum()), "packets", int((b2 - bc0).sum()),
-          "stretch equal", np.array_equal(s1, s2), "n diff", int((s1 != s2).sum()), "damage pk", int(state.damage_sum.numpy().sum()))
-    w = np.argwhere(s1 != s2)[:5]
-    for k, i in w: print(k, i, s1[k, i], s2[k, i], sp0[k, i])
-    for name, f in (("pairs", lambda: bonds.eval_pair_forces(model, state, solver.plan)), ("packets", lambda: bonds.eval_packet_forces(model, state, plan))):
-        f(); ts = []
-        for _ in range(5):
-            t = time.perf_counter()
-            for _ in range(10): f()
-            ts.append((time.perf_counter() - t) * 100)
-        print(name, ["%.2f" % x for x in ts])
+    packets = dataclasses.replace(solver.plan, packet_plan=plan_packets(model, 1), pool=None)
+    saved = [a.numpy().copy() for a in (state.plastic_stretch, state.broken_count)]
+    results = {}
+    for name, plan in (("pairs", solver.plan), ("packets", packets)):
+        state.plastic_stretch.assign(saved[0])
+        state.broken_count.assign(saved[1])
+        eval_bond_forces(model, state, plan)
+        results[name] = [a.numpy().copy() for a in (state.acc, state.plastic_stretch, state.broken_count)]
+    (a1, s1, b1), (a2, s2, b2) = results["pairs"], results["packets"]
+    print(f"block of {model.n_points:,} points, {model.n_bonds:,} directed bonds; one evaluation from the same state:")
+    print(f"  max |acc difference| / max |acc| = {np.abs(a1 - a2).max() / np.abs(a1).max():.2e}; "
+          f"points' broken bonds equal: {np.array_equal(b1, b2)} ({int((b1 - saved[1]).sum())} new); "
+          f"plastic stretches equal: {np.array_equal(s1, s2)}")
+    times = {"pairs": [], "packets": []}
+    for _ in range(args.rounds):
+        for name, plan in (("pairs", solver.plan), ("packets", packets)):
+            t0 = time.perf_counter()
+            for _ in range(10):
+                eval_bond_forces(model, state, plan)
+            times[name].append((time.perf_counter() - t0) / 10 * 1e3)
+    for name, t in times.items():
+        print(f"  {name}: ms per evaluation {', '.join(f'{x:.2f}' for x in t)}; min {min(t):.2f}")
+    print(f"  packets / pairs (mins): {min(times['packets']) / min(times['pairs']):.3f}")

@@ -1,4 +1,5 @@
-"""Bond forces on the CPU in packets of eight points along x, so that the bond law runs in SIMD
+"""Bond forces on the CPU in packets of eight points along x (the lattice axis that runs fastest in
+the point index), so that the bond law runs in SIMD
 registers (AVX: eight float32 lanes).
 
 The pair kernel (kernels/pairs.py) walks one point's bonds at a time: scalar arithmetic, one
@@ -32,6 +33,16 @@ from .fixed_point import damage_quanta
 from .types import BROKEN_BELOW, BROKEN_STRETCH, HELD_ELASTIC
 
 LANES = 8  # points per packet: one AVX register of float32
+
+
+def _simd_flags() -> str:
+    """Warp's CPU flags without its cap on the SLP vectorizer's tree depth (4, against LLVM's 12):
+    with the cap most of the lanes' arithmetic stays scalar, 13.2 ms a launch against 6.6 ms
+    without it (one thread of a 2-core AMD EPYC, the bench's 1e4 block,
+    benchmarks/packet_forces_check.py)."""
+    flags = wp.config.cpu_compiler_flags
+    flags = "-march=native" if flags is None else flags
+    return " ".join(f for f in flags.split() if not f.startswith("-mllvm=-slp-recursion-max-depth"))
 
 
 def packet_types(scalar):
@@ -88,7 +99,7 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
     vecn, veci = packet_types(scalar)
     groups = 2 * reach_x + 1
 
-    @wp.kernel(module="unique", enable_backward=False)
+    @wp.kernel(module="unique", enable_backward=False, module_options={"cpu_compiler_flags": _simd_flags()})
     def packet_forces(
         x0: wp.array2d(dtype=vecn),
         u: wp.array2d(dtype=vecn),

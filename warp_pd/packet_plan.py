@@ -3,6 +3,8 @@ the model's bond list: which bodies it takes, its tables, its bands."""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import warp as wp
 
@@ -14,15 +16,16 @@ FIELD = "numerics.bond_evaluation"
 
 
 def lattice_cells(x0: np.ndarray, dx_m: float) -> np.ndarray | None:
-    """(n, 3) lattice coordinates of the points if they fill a box in index order
-    i = a + n0 (b + n1 c), else None."""
+    """(n, 3) lattice coordinates of the points, the axis that runs fastest in the point index
+    first, if they fill a box in index order i = a + n0 (b + n1 c); else None."""
     cells = np.rint((x0 - x0.min(axis=0)) / dx_m).astype(np.int64)
-    dims = cells.max(axis=0) + 1
     n = x0.shape[0]
-    if int(np.prod(dims)) != n:
-        return None
-    index = cells[:, 0] + dims[0] * (cells[:, 1] + dims[1] * cells[:, 2])
-    return cells if np.array_equal(index, np.arange(n)) else None
+    for order in itertools.permutations(range(3)):
+        c = cells[:, order]
+        dims = c.max(axis=0) + 1
+        if int(np.prod(dims)) == n and np.array_equal(c[:, 0] + dims[0] * (c[:, 1] + dims[1] * c[:, 2]), np.arange(n)):
+            return c
+    return None
 
 
 def check_law(model) -> None:

@@ -1,0 +1,115 @@
+"""The CPU's SIMD packet evaluation (kernels/packets.py) against the pair kernel it mirrors."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import warp as wp
+
+from warp_pd.errors import ConfigError
+from warp_pd.kernels.bonds import eval_bond_forces
+from warp_pd.kernels.types import BROKEN_BELOW, HELD_ELASTIC, UNBROKEN
+from warp_pd.model import build_model
+from warp_pd.packet_plan import lattice_cells
+from warp_pd.solver import Solver
+
+from .conftest import make_scenario
+
+# 19 points along the axis that runs fastest in the index (z here): rows of three packets, the last
+# with five ghost lanes; offsets along it spill into the next and previous packets.
+BODY = {"points": [5, 6, 19]}
+
+
+def _solver(evaluation: str, threads: int = 1, body=BODY, device="cpu"):
+    cfg = make_scenario(body=body, numerics={"bond_evaluation": evaluation, "cpu_threads": threads})
+    return Solver(build_model(cfg, device), cfg.numerics)
+
+
+def _rough_state(solver, seed=3):
+    """Displacements of a few critical stretches across a bond: some bonds break in tension,
+    some yield in compression."""
+    m = solver.model
+    state = solver.new_state()
+    rng = np.random.default_rng(seed)
+    scale = 2.0 * max(m.s0, m.s_yield) * m.dx_m
+    state.u.assign((rng.normal(size=(m.n_points, 3)) * scale).astype(np.float32))
+    return state
+
+
+def _evaluate(solver, state, marks=None):
+    if marks is not None:
+        solver.model = dataclasses.replace(solver.model, unbreakable=wp.array(marks, dtype=wp.uint8, device="cpu"))
+    eval_bond_forces(solver.model, state, solver.plan)
+    return (state.acc.numpy().copy(), state.plastic_stretch.numpy().copy(), state.broken_count.numpy().copy(),
+            int(state.broken_total.numpy().sum()), int(state.damage_sum.numpy().sum()))
+
+
+@pytest.mark.parametrize("zones", [False, True])
+def test_packets_give_the_pair_kernels_forces_breaks_and_yields(zones):
+    marks = None
+    if zones:  # a slab never breaks, another is held elastic (it neither breaks nor yields)
+        n = 19 * 6 * 5
+        marks = np.zeros(n, np.uint8)
+        x = np.arange(n) % 19  # the fastest axis
+        marks[x < 4] = UNBROKEN
+        marks[x >= 15] = HELD_ELASTIC
+    results = {}
+    for evaluation in ("pairs", "packets"):
+        with _solver(evaluation) as solver:
+            results[evaluation] = _evaluate(solver, _rough_state(solver), marks)
+    (a1, s1, b1, t1, d1), (a2, s2, b2, t2, d2) = results["pairs"], results["packets"]
+    real = s1 != 0
+    assert (s1 >= BROKEN_BELOW).sum() > 0 and ((s1 < BROKEN_BELOW) & real).sum() > 0  # both happened
+    # The same bonds break and yield, to the same plastic stretch: each bond's arithmetic is the
+    # pair kernel's. The forces are the same terms summed in another order: float32 round-off,
+    # a few 1e-7 of the largest (about 100 terms a point).
+    assert np.array_equal(s1 >= BROKEN_BELOW, s2 >= BROKEN_BELOW)
+    np.testing.assert_allclose(s2, s1, rtol=1e-6, atol=0)
+    assert np.array_equal(b1, b2) and t1 == t2 and d1 == d2
+    assert np.abs(a2 - a1).max() <= 2e-6 * np.abs(a1).max()
+
+
+def test_packets_give_the_same_bits_on_one_and_two_threads():
+    runs = []
+    for threads in (1, 2):
+        with _solver("packets", threads) as solver:
+            state = _rough_state(solver)
+            for _ in range(5):
+                solver.step(state, 1e-5)
+            runs.append((state.u.numpy(), state.plastic_stretch.numpy(), state.broken_count.numpy()))
+    for a, b in zip(*runs):
+        assert np.array_equal(a, b)
+
+
+def test_packets_step_like_pairs():
+    """Twenty steps of the whole solver: the same breaks, displacements to round-off."""
+    runs = {}
+    for evaluation in ("pairs", "packets"):
+        with _solver(evaluation) as solver:
+            state = _rough_state(solver)
+            for _ in range(20):
+                solver.step(state, 1e-5)
+            runs[evaluation] = (state.u.numpy(), state.broken_count.numpy())
+    (u1, b1), (u2, b2) = runs["pairs"], runs["packets"]
+    assert np.array_equal(b1, b2)
+    assert np.abs(u2 - u1).max() <= 1e-5 * np.abs(u1).max()
+
+
+def test_lattice_cells_only_for_a_box_in_index_order():
+    grid = np.stack(np.meshgrid(np.arange(4), np.arange(3), np.arange(2), indexing="ij"), -1)
+    x0 = grid.transpose(2, 1, 0, 3).reshape(-1, 3) * 0.1  # x fastest: i = a + 4 (b + 3 c)
+    assert lattice_cells(x0, 0.1) is not None
+    assert lattice_cells(x0[:, ::-1], 0.1) is not None  # z fastest
+    assert lattice_cells(x0[np.random.default_rng(0).permutation(len(x0))], 0.1) is None  # no lattice order
+    assert lattice_cells(x0[1:], 0.1) is None  # not a full box
+
+
+def test_packets_refuse_what_they_do_not_carry(device):
+    if wp.get_device(device).is_cuda:
+        with pytest.raises(ConfigError, match="CPU only"):
+            _solver("packets", device=device)
+        return
+    cfg = make_scenario(body=BODY, numerics={"bond_evaluation": "packets"},
+                        material={"yield_strength_Pa": None})
+    with pytest.raises(ConfigError, match="yields and breaks"):
+        Solver(build_model(cfg, device), cfg.numerics)
