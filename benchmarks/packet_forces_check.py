@@ -37,6 +37,9 @@ with Solver(model, config.numerics, config.output.series_every_steps) as solver:
     for _ in range(args.settle):
         solver.step(state, config.time.dt_s)
     packets = dataclasses.replace(solver.plan, packet_plan=plan_packets(model, 1), pool=None)
+    # the broken-bond counters have a slot per band, and the two plans cut different bands
+    slots = max(solver.plan.partitions, packets.partitions)
+    state.broken_total, state.damage_sum = (wp.zeros(slots, dtype=wp.int64, device="cpu") for _ in range(2))
     saved = [a.numpy().copy() for a in (state.plastic_stretch, state.broken_count)]
     results = {}
     for name, plan in (("pairs", solver.plan), ("packets", packets)):

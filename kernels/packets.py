@@ -1,5 +1,5 @@
-"""Bond forces on the CPU in packets of eight points along x (the lattice axis that runs fastest in
-the point index), so that the bond law runs in SIMD
+"""Bond forces on the CPU in packets of eight points along one lattice axis (called x here: the
+one that fills the most lanes, warp_pd/packet_plan.py), so that the bond law runs in SIMD
 registers (AVX: eight float32 lanes).
 
 The pair kernel (kernels/pairs.py) walks one point's bonds at a time: scalar arithmetic, one

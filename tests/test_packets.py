@@ -15,8 +15,9 @@ from warp_pd.solver import Solver
 
 from .conftest import make_scenario
 
-# 19 points along the axis that runs fastest in the index (z here): rows of three packets, the last
-# with five ghost lanes; offsets along it spill into the next and previous packets.
+# The packets run along z, the longest side (19 points: rows of three packets, the last with five
+# ghost lanes), which is not the axis that runs fastest in the point index (x, the fewest points);
+# offsets along z spill into the next and previous packets.
 BODY = {"points": [5, 6, 19]}
 
 
@@ -44,18 +45,23 @@ def _evaluate(solver, state, marks=None):
             int(state.broken_total.numpy().sum()), int(state.damage_sum.numpy().sum()))
 
 
-@pytest.mark.parametrize("zones", [False, True])
-def test_packets_give_the_pair_kernels_forces_breaks_and_yields(zones):
+# A sheet three points thick (through x, the fastest in the index): two lattice steps share one
+# index step j - i there, (2, 0, 0) and (-1, 1, 0), so the offsets must be told apart by step.
+SHEET = {"points": [3, 4, 21]}
+
+
+@pytest.mark.parametrize("zones, body", [(False, BODY), (True, BODY), (False, SHEET)])
+def test_packets_give_the_pair_kernels_forces_breaks_and_yields(zones, body):
     marks = None
     if zones:  # a slab never breaks, another is held elastic (it neither breaks nor yields)
-        n = 19 * 6 * 5
-        marks = np.zeros(n, np.uint8)
-        x = np.arange(n) % 19  # the fastest axis
-        marks[x < 4] = UNBROKEN
-        marks[x >= 15] = HELD_ELASTIC
+        with _solver("pairs", body=body) as solver:
+            z = np.rint(solver.model.x0_host[:, 2] / solver.model.dx_m - 0.5)  # lattice layer along z
+        marks = np.zeros(len(z), np.uint8)
+        marks[z < 4] = UNBROKEN
+        marks[z >= 15] = HELD_ELASTIC
     results = {}
     for evaluation in ("pairs", "packets"):
-        with _solver(evaluation) as solver:
+        with _solver(evaluation, body=body) as solver:
             results[evaluation] = _evaluate(solver, _rough_state(solver), marks)
     (a1, s1, b1, t1, d1), (a2, s2, b2, t2, d2) = results["pairs"], results["packets"]
     real = s1 != 0
@@ -113,3 +119,14 @@ def test_packets_refuse_what_they_do_not_carry(device):
                         material={"yield_strength_Pa": None})
     with pytest.raises(ConfigError, match="yields and breaks"):
         Solver(build_model(cfg, device), cfg.numerics)
+
+
+def test_auto_takes_packets_where_they_apply(device):
+    """'auto' on the CPU: packets for the MP + damage law on a box, pairs for a law they do not carry."""
+    if wp.get_device(device).is_cuda:
+        pytest.skip("the CUDA bond forces are directed; packets are the CPU's")
+    for material, packets in (({}, True), ({"yield_strength_Pa": None}, False)):
+        cfg = make_scenario(body=BODY, material=material)
+        with Solver(build_model(cfg, device), cfg.numerics) as solver:
+            assert (solver.plan.packet_plan is not None) == packets
+            assert (solver.plan.pair_plan is not None) == (not packets)

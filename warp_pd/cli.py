@@ -280,6 +280,9 @@ def bench(
                                                     "explicit; several to compare"),
     to_capacity: bool = typer.Option(False, help="sizes in decades up to the largest block the device holds "
                                                  "(in place of --sizes)"),
+    evaluation: List[str] = typer.Option(["auto"], help="bond evaluation (numerics.bond_evaluation): auto, pairs, "
+                                                        "packets or directed; several to compare, each against "
+                                                        "the baselines timed beside the first"),
 ):
     """Time the step: bond updates per second, memory, bandwidth, against numpy and LAMMPS."""
     import json as _json
@@ -301,10 +304,14 @@ def bench(
         for y in layout:
             if y not in ("auto", "stencil", "explicit"):
                 raise WarpPdError(f"--layout must be auto, stencil or explicit, got {y!r}")
+        for e in evaluation:
+            if e not in ("auto", "pairs", "packets", "directed"):
+                raise WarpPdError(f"--evaluation must be auto, pairs, packets or directed, got {e!r}")
         typer.echo(HEADER)
         records = run_bench(dev, list(sizes) or default_sizes(dev), list(precision), ice, numpy_max, lammps_max,
                             min_time, peak_bandwidth * 1e9 if peak_bandwidth else None, say=typer.echo,
-                            lanes=tuple(lanes), layouts=tuple(layout), to_capacity=to_capacity)
+                            lanes=tuple(lanes), layouts=tuple(layout), to_capacity=to_capacity,
+                            evaluations=tuple(evaluation))
     except WarpPdError as err:
         _fail(err)
     if json_ is not None:

@@ -300,7 +300,7 @@ class Numerics:
         "'pairs': each bond evaluated once for both ends (CPU only, half the arithmetic); 'packets': as "
         "pairs, eight points at a time in SIMD registers (CPU only; bodies that fill a lattice box, the MP + "
         "damage law; forces equal to pairs' to round-off); 'directed': once from each end (any device); "
-        "'auto': pairs on the CPU, directed on CUDA", "auto",
+        "'auto': packets on the CPU where they apply, else pairs; directed on CUDA", "auto",
         choices=("auto", "pairs", "packets", "directed"))
     bond_layout: str = spec(
         "'stencil': a point's partners and their reference positions from the lattice index (no stored "

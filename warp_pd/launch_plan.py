@@ -125,6 +125,16 @@ def evaluates_pairs(numerics: Numerics, lanes: int, device: str) -> bool:
     return mode in ("pairs", "packets") or (mode == "auto" and lanes == 1)
 
 
+def uses_packets(model, mode: str) -> bool:
+    """'packets', or 'auto' (on the CPU, one thread a point) where the packet kernel carries the
+    model: the same forces as pairs' to round-off, 1.7x faster on the ice case (docs/performance.md)."""
+    if mode != "auto":
+        return mode == "packets"
+    from .packet_plan import refusal  # which builds on this module's band planner
+
+    return refusal(model) is None
+
+
 def plan_launches(model, numerics: Numerics) -> LaunchPlan:
     """The plan for `model` (a warp_pd.model.Model) on its device."""
     m, device = model, model.device
@@ -132,8 +142,8 @@ def plan_launches(model, numerics: Numerics) -> LaunchPlan:
     threads = numerics.cpu_threads or (os.cpu_count() or 1)
     common = {"lanes": lanes, "deterministic": numerics.deterministic,
               "fast_math": numerics.fast_math and wp.get_device(device).is_cuda}
-    if evaluates_pairs(numerics, lanes, device) and numerics.bond_evaluation == "packets":
-        from .packet_plan import plan_packets  # which builds on this module's band planner
+    if evaluates_pairs(numerics, lanes, device) and uses_packets(m, numerics.bond_evaluation):
+        from .packet_plan import plan_packets
         packets = plan_packets(m, threads)
         pool = ThreadPoolExecutor(max_workers=threads) if threads > 1 and packets.n_bands > 1 else None
         return LaunchPlan(partition_bounds=[0, m.n_points], pair_plan=None, packet_plan=packets, pool=pool,

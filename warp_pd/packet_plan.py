@@ -28,45 +28,64 @@ def lattice_cells(x0: np.ndarray, dx_m: float) -> np.ndarray | None:
     return None
 
 
-def check_law(model) -> None:
-    """The packet kernel carries the MP + damage law with broken bonds marked in the stretch."""
+def packet_axes(dims) -> tuple[int, int, int]:
+    """The axis the packets run along, then the rows' two axes (fewer points first, so that a
+    bond's partner row is as few packets away as the box allows). Packets run along the axis
+    that fills the most lanes (fewest packets): a 90 x 90 x 3 sheet's packets run along one
+    of its 90-point sides, not through its 3 points (3 lanes of 8 live)."""
+    along = min(range(3), key=lambda a: (-(-int(dims[a]) // LANES) * int(np.prod(dims)) // int(dims[a]), a))
+    rest = sorted((a for a in range(3) if a != along), key=lambda a: (int(dims[a]), a))
+    return (along, *rest)
+
+
+def refusal(model) -> str | None:
+    """Why the packet kernel cannot evaluate `model`, or None: it carries the MP + damage law with
+    broken bonds marked in the stretch, on a body that fills a lattice box."""
     if not model.broken_in_stretch:
-        raise ConfigError(FIELD, "'packets' needs a material that both yields and breaks (the micro-plastic law with "
-                                 "damage); use 'pairs' for this one")
+        return "'packets' needs a material that both yields and breaks (the micro-plastic law with damage)"
     if model.broken_bonds_push or model.bond_factor is not None:
-        raise ConfigError(FIELD, "'packets' does not carry material.broken_bond_compression = 'capped' or the "
-                                 "surface correction; use 'pairs'")
+        return "'packets' does not carry material.broken_bond_compression = 'capped' or the surface correction"
+    if model.n_bonds == 0 or lattice_cells(model.x0_host, model.dx_m) is None:
+        return "'packets' needs a body with bonds that fills a lattice box in index order"
+    return None
 
 
 def plan_packets(model, threads: int) -> PacketPlan:
     """Tables and bands of `model` (a CPU warp_pd.model.Model on a full lattice box)."""
-    check_law(model)
+    why = refusal(model)
+    if why is not None:
+        raise ConfigError(FIELD, why + "; use 'pairs'")
     n = model.n_points
     cells = lattice_cells(model.x0_host, model.dx_m)
-    if cells is None:
-        raise ConfigError(FIELD, "'packets' needs a body that fills a lattice box in index order; use 'pairs'")
-    dims = cells.max(axis=0) + 1
-    rows_packets = -(-int(dims[0]) // LANES)  # packets per row of x, the row padded to whole packets
+    dims = cells.max(axis=0) + 1  # index order: i = c0 + n0 (c1 + n1 c2)
+    axes = packet_axes(dims)
+    rows_packets = -(-int(dims[axes[0]]) // LANES)  # packets per row, the row padded to whole packets
+    c = cells[:, axes]  # along the packets first, then the rows' two axes
+    n_row = int(dims[axes[1]])
+    position = (c[:, 1] + n_row * c[:, 2]) * rows_packets * LANES + c[:, 0]  # lane in the packets' order
     partner = np.ascontiguousarray(model.bond_partner.numpy().T)  # (n, max_bonds)
     counts = model.bond_count.numpy()
     i, k = np.nonzero(np.arange(partner.shape[1])[None, :] < counts[:, None])
     j = partner[i, k].astype(np.int64)
     kr = reverse_slots(partner, counts)[i, k]
-    upper = j > i
+    # Each bond from its end earlier in the packets' order: a packet writes only into itself and
+    # later packets, which the bands rely on.
+    upper = position[j] > position[i]
     i, k, j, kr = i[upper], k[upper], j[upper], kr[upper]
-    d = cells[j] - cells[i]
+    d = c[j] - c[i]
     reach_x = int(np.abs(d[:, 0]).max(initial=0))
-    linear = j - i
-    offsets, which = np.unique(np.stack([d[:, 0], linear], axis=1), axis=0, return_inverse=True)  # by dx, then j - i
+    # Offsets by their lattice step (not by j - i alone, which two steps can share on a thin box),
+    # sorted by the step along the packets; the index is linear in the lattice (lattice_cells), so
+    # a step is one j - i.
+    offsets, first_of, which = np.unique(d, axis=0, return_index=True, return_inverse=True)
     which = which.ravel()
-    first_of = np.unique(which, return_index=True)[1]
-    dyz = d[first_of][:, 1:]
-    delta = (dyz[:, 0] + dims[1] * dyz[:, 1]) * rows_packets
+    linear = (j - i)[first_of]
+    delta = (offsets[:, 1] + n_row * offsets[:, 2]) * rows_packets
     halo = int(delta.max(initial=0)) + 2
-    real = rows_packets * int(dims[1] * dims[2])
+    real = rows_packets * int(dims[axes[1]] * dims[axes[2]])
     total = real + 2 * halo
-    packet = halo + (cells[:, 1] + dims[1] * cells[:, 2]) * rows_packets + cells[:, 0] // LANES
-    lane = cells[:, 0] % LANES
+    packet = halo + position // LANES
+    lane = position % LANES
     own = np.full((len(offsets), total, LANES), -1, np.int32)
     rev = np.full_like(own, -1)
     own[which, packet[i], lane[i]] = k * model.slot_stride + i * model.point_stride
@@ -85,7 +104,7 @@ def plan_packets(model, threads: int) -> PacketPlan:
 
     bands = plan_pairs(None, np.zeros(real, np.int32), threads, model.device, int(delta.max(initial=0)) + 1)
     return PacketPlan(reach_x=reach_x, halo=halo, n_packets=real, group=arr(group, wp.int32),
-                      delta=arr(delta.astype(np.int32), wp.int32), linear=arr(offsets[:, 1].astype(np.int32), wp.int32),
+                      delta=arr(delta.astype(np.int32), wp.int32), linear=arr(linear.astype(np.int32), wp.int32),
                       own=arr(own, veci), rev=arr(rev, veci), point_id=arr(ids, veci),
                       point_lane=arr((packet * LANES + lane).astype(np.int32), wp.int32), x0=arr(x0, vecn),
                       u=wp.zeros((3, total), dtype=vecn, device=model.device),
