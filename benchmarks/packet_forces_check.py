@@ -45,6 +45,7 @@ with Solver(model, config.numerics, config.output.series_every_steps) as solver:
     for name, plan in (("pairs", solver.plan), ("packets", packets)):
         state.plastic_stretch.assign(saved[0])
         state.broken_count.assign(saved[1])
+        state.bond_state_changed()
         eval_bond_forces(model, state, plan)
         results[name] = [a.numpy().copy() for a in (state.acc, state.plastic_stretch, state.broken_count)]
     (a1, s1, b1), (a2, s2, b2) = results["pairs"], results["packets"]

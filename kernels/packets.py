@@ -11,9 +11,11 @@ consecutive x in one vector; rows padded to whole packets, ghost lanes have no b
 offset is evaluated for eight bonds at once with the lane shift fixed at compile time.
 
 The bond state stays where every other kernel, the checkpoints and the outputs read it: the
-per-slot plastic stretch. Tables give, per offset and lane, the flat index of the bond's slot at
-its lower end and of its reverse slot at the upper end (-1: no bond). A packet reads its eight
-stretches, and writes both slots only of a bond that breaks or yields, as the pair kernel does.
+per-slot plastic stretch. The kernel reads a copy of it in its own layout, eight stretches a
+vector per offset and packet (PacketStretch, gathered from the slots once and again after the
+state is assigned), and writes a bond that breaks or yields into both, the copy and the two
+directed slots (tables give, per offset and lane, the flat index of the slot at the bond's
+lower end and of its reverse slot: -1, no bond), as the pair kernel does.
 Forces go to per-packet sums, the partner's half shifted back into its packets; `unpack`
 turns them into the per-point acceleration.
 
@@ -86,6 +88,20 @@ class PacketPlan:
         return self.flat_views[key][1]
 
 
+@dataclass
+class PacketStretch:
+    """A state's plastic stretch in the packet kernel's layout, (upper offsets, packets + 2 halo)
+    vectors, beside the per-slot one that stays the state: the kernel reads this (vector loads,
+    not eight gathers: 1.4x faster on the bench's 1e4 block) and writes a change into both.
+    `synced` is False until gathered from the slots, and again after anything else wrote them
+    (warp_pd.state.State.bond_state_changed)."""
+
+    plan: PacketPlan
+    source: wp.array  # the per-slot plastic stretch it mirrors
+    array: wp.array
+    synced: bool = False
+
+
 def lanes_of(packets: wp.array) -> wp.array:
     """A (3, packets) array of LANES-vectors as (3, packets x LANES) scalars: the same memory."""
     scalar = packets.dtype._wp_scalar_type_
@@ -112,6 +128,7 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
         bond_count: wp.array(dtype=wp.int32),
         unbreakable: wp.array(dtype=wp.uint8),
         stretch: wp.array(dtype=scalar),  # the plastic stretch, flat
+        mirror: wp.array2d(dtype=vecn),  # the same per offset and packet (PacketStretch)
         c0: scalar,
         inv_delta2: scalar,
         volume: scalar,
@@ -144,11 +161,9 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
         quanta = wp.int64(0)
         for g in range(wp.static(groups)):
             for m in range(group[g], group[g + 1]):
-                slots = own[m, p]
-                sp = vecn()
+                sp = mirror[m, p]  # a lane without a bond reads as broken
                 lowest = scalar(BROKEN_STRETCH)
                 for l in range(wp.static(LANES)):
-                    sp[l] = wp.where(slots[l] >= 0, stretch[wp.max(slots[l], 0)], scalar(BROKEN_STRETCH))
                     lowest = wp.min(lowest, sp[l])
                 if lowest >= scalar(BROKEN_BELOW):
                     continue  # no intact bond in the packet
@@ -217,7 +232,7 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
                 held = veci()
                 if wp.static(protected_points):
                     for l in range(wp.static(LANES)):
-                        if slots[l] >= 0:
+                        if sp[l] < scalar(BROKEN_BELOW):
                             i = ids[l]
                             j = i + linear[m]
                             held[l] = wp.int32(unbreakable[i]) * 4 + wp.int32(unbreakable[j])
@@ -287,11 +302,14 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
                     acc_partner[0, hi] = bx
                     acc_partner[1, hi] = by
                     acc_partner[2, hi] = bz
-                if changed > 0:  # a break or a yield (rare): both directed slots, as the pair kernel
+                if changed > 0:  # a break or a yield (rare): the packet, and both directed slots as the pair kernel
+                    mirror[m, p] = new_sp
+                    slots = own[m, p]
+                    back = rev[m, p]
                     for l in range(wp.static(LANES)):
                         if new_sp[l] != sp[l]:
                             stretch[slots[l]] = new_sp[l]
-                            stretch[rev[m, p][l]] = new_sp[l]
+                            stretch[back[l]] = new_sp[l]
                             if new_sp[l] >= scalar(BROKEN_BELOW):
                                 j = ids[l] + linear[m]
                                 broken[j] = broken[j] + 1
@@ -338,5 +356,17 @@ def pack_kernels(scalar):
         partner[1, at] = scalar(0.0)
         partner[2, at] = scalar(0.0)
 
-    return pack, unpack
+    vecn, veci = packet_types(scalar)
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def gather(own: wp.array2d(dtype=veci), stretch: wp.array(dtype=scalar), mirror: wp.array2d(dtype=vecn)):
+        """The plastic stretch per offset and packet from the per-slot one (flat); broken where no bond."""
+        m, p = wp.tid()
+        slots = own[m, p]
+        v = vecn()
+        for l in range(wp.static(LANES)):
+            v[l] = wp.where(slots[l] >= 0, stretch[wp.max(slots[l], 0)], scalar(BROKEN_STRETCH))
+        mirror[m, p] = v
+
+    return pack, unpack, gather
 

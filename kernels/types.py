@@ -121,3 +121,4 @@ class StateArrays(Protocol):
     pairs: object | None  # kernels.short_range.PairList
     recorded_launches: object  # kernels.launch.RecordedLaunches: the CPU step's launches, replayed
     structures: object | None  # kernels.structure.Structures pointing at this state's arrays, once made
+    packet_stretch: object | None  # kernels.packets.PacketStretch: the CPU packet kernel's copy of the stretch

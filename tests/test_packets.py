@@ -87,6 +87,23 @@ def test_packets_give_the_same_bits_on_one_and_two_threads():
         assert np.array_equal(a, b)
 
 
+def test_packets_follow_a_state_assigned_after_a_step():
+    """The kernel's copy of the stretch (kernels/packets.py: PacketStretch) is gathered again
+    after State.assign: a state that had stepped intact, then took a broken one's values,
+    evaluates like the broken one."""
+    with _solver("packets") as solver:
+        broken = _rough_state(solver)
+        for _ in range(3):
+            solver.step(broken, 1e-5)
+        assert broken.broken_count.numpy().sum() > 0
+        other = solver.new_state()
+        solver.step(other, 1e-5)  # its copy made, every bond intact
+        other.assign(broken)
+        results = [_evaluate(solver, s) for s in (broken, other)]
+    for a, b in zip(*results):
+        assert np.array_equal(a, b)
+
+
 def test_packets_step_like_pairs():
     """Twenty steps of the whole solver: the same breaks, displacements to round-off."""
     runs = {}

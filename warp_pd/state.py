@@ -57,6 +57,10 @@ class State:
     # The structures' update's kernel argument, which points at this state's arrays
     # (kernels/structure.py: structures_of); made at the first step.
     structures: object = field(default=None, repr=False, compare=False)
+    # The plastic stretch in the CPU packet kernel's layout (kernels/packets.py: PacketStretch),
+    # made at the first step; anything that writes the per-slot arrays other than a step must
+    # call bond_state_changed.
+    packet_stretch: object = field(default=None, repr=False, compare=False)
 
     def arrays(self) -> dict[str, wp.array]:
         return {f.name: getattr(self, f.name) for f in fields(self)
@@ -84,6 +88,7 @@ class State:
             if host is None or host.shape != host_shape(arr):
                 raise ValueError(name)
             arr.assign(np.ascontiguousarray(host))
+        self.bond_state_changed()
 
     def acceleration(self) -> np.ndarray:
         """The last force evaluation's acceleration per point, (n, 3) [m/s^2]: the lanes added."""
@@ -113,7 +118,8 @@ class State:
 
     def clone(self) -> "State":
         copies = {name: clone_slots(a) for name, a in self.arrays().items()}  # per-slot arrays keep their order
-        own = [f.name for f in fields(self) if f.name not in ("pairs", "recorded_launches", "structures")]  # a clone records its own
+        own = [f.name for f in fields(self)
+               if f.name not in ("pairs", "recorded_launches", "structures", "packet_stretch")]  # a clone makes its own
         return State(**{name: copies.get(name) for name in own}, pairs=self.pairs)
 
     def assign(self, other: "State") -> None:
@@ -123,6 +129,13 @@ class State:
         if self.pairs is not None:  # as if never built
             self.pairs.rebuild.fill_(1)
             self.pairs.builds.zero_()
+        self.bond_state_changed()
+
+    def bond_state_changed(self) -> None:
+        """Say that the per-slot bond state (plastic_stretch) was written other than by a step:
+        the packet kernel's copy of it is gathered again before the next step."""
+        if self.packet_stretch is not None:
+            self.packet_stretch.synced = False
 
 
 def new_state(model: Model, plan: LaunchPlan, history_rows: int, history_columns: int) -> State:
