@@ -282,8 +282,9 @@ def eval_pair_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -
 
 
 def eval_packet_forces(model, state, plan) -> None:
-    """acc <- the bond forces over density, through the packets: pack u, the bands of each phase
-    on the CPU threads at once (the phases one after the other), unpack."""
+    """acc <- the bond forces over density, through the packets: the stretch's copy gathered where
+    the state's is new or was written (State.bond_state_changed), pack u, the bands of each
+    phase on the CPU threads at once (the phases one after the other), unpack."""
     m, pk = model, plan.packet_plan
     pack, unpack, gather = pack_kernels(m.scalar)
     d = m.device
@@ -300,8 +301,8 @@ def eval_packet_forces(model, state, plan) -> None:
                                  pk.reach_x)
     unbreakable = m.unbreakable if m.unbreakable is not None else _no_marks(d)
     inputs = [pk.x0, pk.u, pk.group, pk.delta, pk.linear, pk.own, pk.rev, pk.point_id, m.bond_count, unbreakable,
-              pk.flat(state.plastic_stretch), mirror.array, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc,
-              m.s_yield, pk.halo]
+              pk.flat(state.plastic_stretch), mirror.array, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3,
+              m.s0, m.sc, m.s_yield, pk.halo]
     outputs = [pk.acc_own, pk.acc_partner, state.broken_count, state.broken_total, state.damage_sum]
 
     def launch_band(order):

@@ -254,7 +254,8 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
                     # Ice yields only in compression: s_p follows s so that s - s_p = -s_Y.
                     yields = wp.where(s - sp[l] < -s_yield, live - broke, 0)
                     if wp.static(protected_points):
-                        yields = wp.where(held[l] / 4 == HELD_ELASTIC, 0, wp.where(held[l] % 4 == HELD_ELASTIC, 0, yields))
+                        elastic = wp.where(held[l] / 4 == HELD_ELASTIC, 1, wp.where(held[l] % 4 == HELD_ELASTIC, 1, 0))
+                        yields = wp.where(elastic != 0, 0, yields)
                     plastic = wp.where(yields != 0, s + s_yield, sp[l])
                     new_sp[l] = wp.where(broke != 0, scalar(BROKEN_STRETCH), plastic)
                     c = c0

@@ -127,7 +127,7 @@ def evaluates_pairs(numerics: Numerics, lanes: int, device: str) -> bool:
 
 def uses_packets(model, mode: str) -> bool:
     """'packets', or 'auto' (on the CPU, one thread a point) where the packet kernel carries the
-    model: the same forces as pairs' to round-off, 1.7x faster on the ice case (docs/performance.md)."""
+    model: the same forces as pairs' to round-off, 1.8-2.0x faster on the ice case (docs/performance.md)."""
     if mode != "auto":
         return mode == "packets"
     from .packet_plan import refusal  # which builds on this module's band planner
