@@ -1,6 +1,8 @@
 """The packet kernel (numerics.bond_evaluation = 'packets') against the pair kernel on one settled
 state of the bench's block: the forces, breaks and stretches of one evaluation from the same
-state, then both evaluations timed in turn on one thread.
+state, then both evaluations timed in turn on one thread. `--slp-cap` compiles the packets with
+Warp's default CPU flags, which cap the SLP vectorizer's tree depth (kernels/packets.py:
+_simd_flags), to time what the cap costs.
 
     python benchmarks/packet_forces_check.py --size 10000 --settle 300 --rounds 5
 """
@@ -16,6 +18,7 @@ from warp_pd.warp_start import quiet_warp
 quiet_warp()
 wp.init()
 from warp_pd.bench import _precompress, block_scenario  # noqa: E402
+from warp_pd.kernels import packets as packets_module  # noqa: E402
 from warp_pd.kernels.bonds import eval_bond_forces  # noqa: E402
 from warp_pd.model import build_model  # noqa: E402
 from warp_pd.packet_plan import plan_packets  # noqa: E402
@@ -25,7 +28,10 @@ ap = argparse.ArgumentParser()
 ap.add_argument("--size", type=int, default=10000, help="block size [points]")
 ap.add_argument("--settle", type=int, default=300, help="steps (pair kernel) before the comparison")
 ap.add_argument("--rounds", type=int, default=5)
+ap.add_argument("--slp-cap", action="store_true", help="the packets with Warp's default CPU flags")
 args = ap.parse_args()
+if args.slp_cap:
+    packets_module._simd_flags = lambda: wp.config.cpu_compiler_flags
 
 config = block_scenario(args.size, "float32")
 config = dataclasses.replace(config, numerics=dataclasses.replace(config.numerics, cpu_threads=1,
@@ -50,6 +56,9 @@ with Solver(model, config.numerics, config.output.series_every_steps) as solver:
         results[name] = [a.numpy().copy() for a in (state.acc, state.plastic_stretch, state.broken_count)]
     (a1, s1, b1), (a2, s2, b2) = results["pairs"], results["packets"]
     print(f"block of {model.n_points:,} points, {model.n_bonds:,} directed bonds; one evaluation from the same state:")
+    per_slot, copy = (a.size * wp.types.type_size_in_bytes(a.dtype) / 2**20
+                      for a in (state.plastic_stretch, state.packet_stretch.array))
+    print(f"  the plastic stretch: {per_slot:.1f} MiB per slot, {copy:.1f} MiB the packets' copy")
     print(f"  max |acc difference| / max |acc| = {np.abs(a1 - a2).max() / np.abs(a1).max():.2e}; "
           f"points' broken bonds equal: {np.array_equal(b1, b2)} ({int((b1 - saved[1]).sum())} new); "
           f"plastic stretches equal: {np.array_equal(s1, s2)}")

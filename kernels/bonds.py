@@ -28,7 +28,7 @@ import warp as wp
 from .finish import last_to_finish
 from .fixed_point import damage_quanta
 from .launch import LaunchPlan, launch, launch_together
-from .packets import PacketStretch, pack_kernels, packet_force_kernel
+from .packets import pack_kernels, packet_force_kernel, packet_stretch_of
 from .pairs import pair_force_kernel
 from .stencil import cell_class, cell_shift, lattice_cell, position_func
 from .structure import Structures, advance_func, structures_of
@@ -286,23 +286,15 @@ def eval_packet_forces(model, state, plan) -> None:
     the state's is new or was written (State.bond_state_changed), pack u, the bands of each
     phase on the CPU threads at once (the phases one after the other), unpack."""
     m, pk = model, plan.packet_plan
-    pack, unpack, gather = pack_kernels(m.scalar)
+    pack, unpack, _ = pack_kernels(m.scalar)
     d = m.device
-    mirror = state.packet_stretch
-    if mirror is None or mirror.plan is not pk or mirror.source is not state.plastic_stretch:
-        mirror = state.packet_stretch = PacketStretch(pk, state.plastic_stretch, wp.empty(
-            pk.own.shape, dtype=pk.x0.dtype, device=d))
-    if not mirror.synced:
-        wp.launch(gather, dim=pk.own.shape, inputs=[pk.own, pk.flat(state.plastic_stretch)], outputs=[mirror.array],
-                  device=d)
-        mirror.synced = True
+    mirror = packet_stretch_of(state, pk)
     launch(pack, m.n_points, [state.u, pk.point_lane], [pk.u_lanes], d, state)
     kernel = packet_force_kernel(m.scalar, m.parabolic, m.breaks_in_compression, m.unbreakable is not None,
                                  pk.reach_x)
-    unbreakable = m.unbreakable if m.unbreakable is not None else _no_marks(d)
-    inputs = [pk.x0, pk.u, pk.group, pk.delta, pk.linear, pk.own, pk.rev, pk.point_id, m.bond_count, unbreakable,
-              pk.flat(state.plastic_stretch), mirror.array, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3,
-              m.s0, m.sc, m.s_yield, pk.halo]
+    inputs = [pk.x0, pk.u, pk.group, pk.delta, pk.linear, pk.own, pk.rev, pk.point_id, m.bond_count, m.unbreakable,
+              mirror.flat, mirror.array, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc,
+              m.s_yield, pk.halo]
     outputs = [pk.acc_own, pk.acc_partner, state.broken_count, state.broken_total, state.damage_sum]
 
     def launch_band(order):
@@ -311,8 +303,3 @@ def eval_packet_forces(model, state, plan) -> None:
     for launches in pk.phases:
         launch_together(plan.pool, launch_band, launches)
     launch(unpack, m.n_points, [pk.point_lane, pk.own_lanes, pk.partner_lanes], [state.acc], d, state)
-
-
-@functools.cache
-def _no_marks(device):
-    return wp.zeros(1, dtype=wp.uint8, device=device)

@@ -27,7 +27,7 @@ same bits on 1 or 16 threads, but not the pair kernel's order: the two agree to 
 
 
 import functools
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import warp as wp
 
@@ -39,9 +39,9 @@ LANES = 8  # points per packet: one AVX register of float32
 
 def _simd_flags() -> str:
     """Warp's CPU flags without its cap on the SLP vectorizer's tree depth (4, against LLVM's 12):
-    with the cap most of the lanes' arithmetic stays scalar, 13.2 ms a launch against 6.6 ms
+    with the cap most of the lanes' arithmetic stays scalar, 12.63 ms a launch against 5.95 ms
     without it (one thread of a 2-core AMD EPYC, the bench's 1e4 block,
-    benchmarks/packet_forces_check.py)."""
+    benchmarks/packet_forces_check.py with and without --slp-cap)."""
     flags = wp.config.cpu_compiler_flags
     flags = "-march=native" if flags is None else flags
     return " ".join(f for f in flags.split() if not f.startswith("-mllvm=-slp-recursion-max-depth"))
@@ -57,7 +57,6 @@ class PacketPlan:
 
     reach_x: int  # largest |dx| of the stencil [lattice steps]
     halo: int  # packets before the first real one (and after the last), never evaluated
-    n_packets: int  # real packets (rows x packets per row)
     group: wp.array  # int32 (2 reach_x + 2): offsets of dx = g - reach_x are group[g]..group[g+1]-1
     delta: wp.array  # int32 per upper offset: packet distance to the partner's row
     linear: wp.array  # int32 per upper offset: j - i
@@ -72,20 +71,11 @@ class PacketPlan:
     band_size: int  # packets per band
     n_bands: int
     phases: list[list[wp.array]]  # [phase][launch] int32 packet numbers (from 0, halo not counted)
-    flat_views: dict = field(default_factory=dict)  # id(plastic stretch) -> (array, its flat view)
 
     def __post_init__(self):
         # the same memory as (3, packets x LANES) scalars, for the per-point pack and unpack
         self.u_lanes, self.own_lanes, self.partner_lanes = (lanes_of(a) for a in (self.u, self.acc_own,
                                                                                   self.acc_partner))
-
-    def flat(self, array: wp.array) -> wp.array:
-        """The per-slot array as one flat run of its memory (entry k slot_stride + i point_stride)."""
-        key = id(array)
-        if key not in self.flat_views:
-            view = wp.array(ptr=array.ptr, dtype=array.dtype, shape=(array.size,), device=array.device, copy=False)
-            self.flat_views[key] = (array, view)  # the array kept alive, so its id is not reused
-        return self.flat_views[key][1]
 
 
 @dataclass
@@ -97,8 +87,9 @@ class PacketStretch:
     (warp_pd.state.State.bond_state_changed)."""
 
     plan: PacketPlan
-    source: wp.array  # the per-slot plastic stretch it mirrors
-    array: wp.array
+    source: wp.array  # the per-slot plastic stretch it mirrors, (max_bonds, n)
+    flat: wp.array  # the same memory as one run (entry k slot_stride + i point_stride), as the kernel indexes it
+    array: wp.array  # vecN (upper offsets, packets + 2 halo)
     synced: bool = False
 
 
@@ -371,3 +362,20 @@ def pack_kernels(scalar):
 
     return pack, unpack, gather
 
+
+
+def packet_stretch_of(state, plan: PacketPlan) -> PacketStretch:
+    """`state`'s copy of its plastic stretch for `plan`, made at its first use and gathered again
+    where the state's per-slot arrays were written since (State.bond_state_changed)."""
+    mirror = state.packet_stretch
+    source = state.plastic_stretch
+    if mirror is None or mirror.plan is not plan or mirror.source is not source:
+        flat = wp.array(ptr=source.ptr, dtype=source.dtype, shape=(source.size,), device=source.device, copy=False)
+        mirror = state.packet_stretch = PacketStretch(plan, source, flat, wp.empty(
+            plan.own.shape, dtype=plan.x0.dtype, device=source.device))
+    if not mirror.synced:
+        gather = pack_kernels(source.dtype)[2]
+        wp.launch(gather, dim=plan.own.shape, inputs=[plan.own, mirror.flat], outputs=[mirror.array],
+                  device=source.device)
+        mirror.synced = True
+    return mirror

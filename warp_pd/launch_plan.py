@@ -125,16 +125,6 @@ def evaluates_pairs(numerics: Numerics, lanes: int, device: str) -> bool:
     return mode in ("pairs", "packets") or (mode == "auto" and lanes == 1)
 
 
-def uses_packets(model, mode: str) -> bool:
-    """'packets', or 'auto' (on the CPU, one thread a point) where the packet kernel carries the
-    model: the same forces as pairs' to round-off, 1.8-2.0x faster on the ice case (docs/performance.md)."""
-    if mode != "auto":
-        return mode == "packets"
-    from .packet_plan import refusal  # which builds on this module's band planner
-
-    return refusal(model) is None
-
-
 def plan_launches(model, numerics: Numerics) -> LaunchPlan:
     """The plan for `model` (a warp_pd.model.Model) on its device."""
     m, device = model, model.device
@@ -142,9 +132,14 @@ def plan_launches(model, numerics: Numerics) -> LaunchPlan:
     threads = numerics.cpu_threads or (os.cpu_count() or 1)
     common = {"lanes": lanes, "deterministic": numerics.deterministic,
               "fast_math": numerics.fast_math and wp.get_device(device).is_cuda}
-    if evaluates_pairs(numerics, lanes, device) and uses_packets(m, numerics.bond_evaluation):
-        from .packet_plan import plan_packets
-        packets = plan_packets(m, threads)
+    mode = numerics.bond_evaluation
+    # 'auto' takes the packets wherever they carry the model: the same forces as pairs' to
+    # round-off, 1.8-2.0x faster on the ice case (docs/performance.md)
+    packets = None
+    if evaluates_pairs(numerics, lanes, device) and mode in ("auto", "packets"):
+        from .packet_plan import plan_packets  # which builds on this module's band planner
+        packets = plan_packets(m, threads, required=mode == "packets")
+    if packets is not None:
         pool = ThreadPoolExecutor(max_workers=threads) if threads > 1 and packets.n_bands > 1 else None
         return LaunchPlan(partition_bounds=[0, m.n_points], pair_plan=None, packet_plan=packets, pool=pool,
                           cpu_threads=threads if pool is not None else 1, **common)

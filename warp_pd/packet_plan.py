@@ -33,30 +33,39 @@ def packet_axes(dims) -> tuple[int, int, int]:
     bond's partner row is as few packets away as the box allows). Packets run along the axis
     that fills the most lanes (fewest packets): a 90 x 90 x 3 sheet's packets run along one
     of its 90-point sides, not through its 3 points (3 lanes of 8 live)."""
-    along = min(range(3), key=lambda a: (-(-int(dims[a]) // LANES) * int(np.prod(dims)) // int(dims[a]), a))
+    points = int(np.prod(dims))
+
+    def packets_along(a):
+        return -(-int(dims[a]) // LANES) * (points // int(dims[a]))
+
+    along = min(range(3), key=lambda a: (packets_along(a), a))
     rest = sorted((a for a in range(3) if a != along), key=lambda a: (int(dims[a]), a))
     return (along, *rest)
 
 
-def refusal(model) -> str | None:
-    """Why the packet kernel cannot evaluate `model`, or None: it carries the MP + damage law with
-    broken bonds marked in the stretch, on a body that fills a lattice box."""
+def refusal(model, cells: np.ndarray | None) -> str | None:
+    """Why the packet kernel cannot evaluate `model` (whose lattice_cells are `cells`), or None:
+    it carries the MP + damage law with broken bonds marked in the stretch, on a body that
+    fills a lattice box."""
     if not model.broken_in_stretch:
         return "'packets' needs a material that both yields and breaks (the micro-plastic law with damage)"
     if model.broken_bonds_push or model.bond_factor is not None:
         return "'packets' does not carry material.broken_bond_compression = 'capped' or the surface correction"
-    if model.n_bonds == 0 or lattice_cells(model.x0_host, model.dx_m) is None:
+    if model.n_bonds == 0 or cells is None:
         return "'packets' needs a body with bonds that fills a lattice box in index order"
     return None
 
 
-def plan_packets(model, threads: int) -> PacketPlan:
-    """Tables and bands of `model` (a CPU warp_pd.model.Model on a full lattice box)."""
-    why = refusal(model)
+def plan_packets(model, threads: int, required: bool = True) -> PacketPlan | None:
+    """Tables and bands of `model` (a CPU warp_pd.model.Model on a full lattice box). Where the
+    packets cannot carry it: ConfigError if `required`, else None ('auto' takes pairs)."""
+    cells = lattice_cells(model.x0_host, model.dx_m) if model.broken_in_stretch else None
+    why = refusal(model, cells)
     if why is not None:
-        raise ConfigError(FIELD, why + "; use 'pairs'")
+        if required:
+            raise ConfigError(FIELD, why + "; use 'pairs'")
+        return None
     n = model.n_points
-    cells = lattice_cells(model.x0_host, model.dx_m)
     dims = cells.max(axis=0) + 1  # index order: i = c0 + n0 (c1 + n1 c2)
     axes = packet_axes(dims)
     rows_packets = -(-int(dims[axes[0]]) // LANES)  # packets per row, the row padded to whole packets
@@ -103,7 +112,7 @@ def plan_packets(model, threads: int) -> PacketPlan:
         return wp.array(a, dtype=dtype, device=model.device)
 
     bands = plan_pairs(None, np.zeros(real, np.int32), threads, model.device, int(delta.max(initial=0)) + 1)
-    return PacketPlan(reach_x=reach_x, halo=halo, n_packets=real, group=arr(group, wp.int32),
+    return PacketPlan(reach_x=reach_x, halo=halo, group=arr(group, wp.int32),
                       delta=arr(delta.astype(np.int32), wp.int32), linear=arr(linear.astype(np.int32), wp.int32),
                       own=arr(own, veci), rev=arr(rev, veci), point_id=arr(ids, veci),
                       point_lane=arr((packet * LANES + lane).astype(np.int32), wp.int32), x0=arr(x0, vecn),
