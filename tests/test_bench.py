@@ -95,3 +95,11 @@ def test_a_lammps_that_does_not_load_is_skipped_with_a_warning(monkeypatch):
     monkeypatch.setattr(baselines, "_load_lammps", lambda: broken_lammps)
     with pytest.warns(RuntimeWarning, match="libmpi.so.12"):
         assert baselines.lammps_baseline(block_scenario(1000, "float32"), bonds=1) is None
+
+
+def test_fast_math_is_recorded_where_it_compiles(device):
+    # numerics.fast_math reaches only the CUDA compiler: on the CPU the 'fast' timing is exact math.
+    records = run_bench(device, [1000], ["float32"], ice=False, numpy_max=0, lammps_max=0, min_time_s=0.05,
+                        say=lambda s: None, maths=("exact", "fast"))
+    assert [r["math"] for r in records] == ["exact", "fast" if device.startswith("cuda") else "exact"]
+    assert records[0]["bonds"] == records[1]["bonds"] and all(r["finite"] for r in records)

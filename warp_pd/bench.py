@@ -32,7 +32,7 @@ DX_M = 0.0867
 
 
 def block_scenario(points: int, precision: str, lanes: int = 0, layout: str = "auto",
-                   evaluation: str = "auto") -> Scenario:
+                   evaluation: str = "auto", fast_math: bool = False) -> Scenario:
     """A free cube of about `points` points of the paper's ice with the full MP + damage law."""
     n = max(3, round(points ** (1.0 / 3.0)))
     return parse(Scenario, {
@@ -40,14 +40,16 @@ def block_scenario(points: int, precision: str, lanes: int = 0, layout: str = "a
         "body": {"points": [n, n, n], "spacing_m": DX_M, "horizon_ratio": 3.0},
         "time": {"dt_s": 5e-5, "duration_s": 1.0},
         "numerics": {"precision": precision, "bond_lanes": lanes, "bond_layout": layout,
-                     "bond_evaluation": evaluation},
+                     "bond_evaluation": evaluation, "fast_math": fast_math},
         "output": {"snapshot_interval_s": 0.0}})
 
 
-def ice_scenario(precision: str, lanes: int = 0, layout: str = "auto", evaluation: str = "auto") -> Scenario:
+def ice_scenario(precision: str, lanes: int = 0, layout: str = "auto", evaluation: str = "auto",
+                 fast_math: bool = False) -> Scenario:
     return load_scenario("ice_column", [f"numerics.precision=\"{precision}\"", f"numerics.bond_lanes={lanes}",
                                         f"numerics.bond_layout=\"{layout}\"",
-                                        f"numerics.bond_evaluation=\"{evaluation}\""]).config
+                                        f"numerics.bond_evaluation=\"{evaluation}\"",
+                                        f"numerics.fast_math={str(fast_math).lower()}"]).config
 
 
 def bytes_per_step(model: Model, lanes: int) -> float:
@@ -145,6 +147,7 @@ def _bench_model(case: str, config: Scenario, device: str, model: Model, solver:
         "bond_evaluation": ("packets" if solver.plan.packet_plan is not None
                             else "pairs" if solver.plan.pair_plan is not None else "directed"),
         "bond_lanes": solver.plan.lanes, "bond_layout": model.bond_layout,
+        "math": "fast" if solver.plan.fast_math else "exact",
         "peak_memory_bytes": (wp.get_mempool_used_mem_high(dev) if is_cuda
                               else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024),
         "broken_fraction": (float(state.broken_total.numpy().sum()) / model.n_bonds if model.damage else 0.0),
@@ -202,23 +205,26 @@ def default_sizes(device: str) -> list[int]:
 def run_bench(device: str, sizes: list[int], precisions: list[str], ice: bool = True, numpy_max: int = 100_000,
               lammps_max: int = 0, min_time_s: float = 1.0, bandwidth: float | None = None, say=print,
               lanes: tuple[int, ...] = (0,), layouts: tuple[str, ...] = ("auto",),
-              to_capacity: bool = False, evaluations: tuple[str, ...] = ("auto",)) -> list[dict]:
-    """Every case at each precision, bond-lane count (0: the automatic choice), bond layout and
-    bond evaluation (numerics.bond_evaluation);
+              to_capacity: bool = False, evaluations: tuple[str, ...] = ("auto",),
+              maths: tuple[str, ...] = ("exact",)) -> list[dict]:
+    """Every case at each precision, bond-lane count (0: the automatic choice), bond layout,
+    bond evaluation (numerics.bond_evaluation) and math ('fast': numerics.fast_math, CUDA only);
     the baselines once per case, beside its first timing. `to_capacity`: the sizes are decades
     up to the largest block the device holds in each layout ('auto': the stencil's)."""
     records = []
-    for precision, lane, layout, evaluation in ((p, n, y, e) for p in precisions for n in lanes for y in layouts
-                                                for e in evaluations):
+    for precision, lane, layout, evaluation, math_ in ((p, n, y, e, f) for p in precisions for n in lanes
+                                                       for y in layouts for e in evaluations for f in maths):
         if to_capacity:
             held = "stencil" if layout == "auto" else layout
             side, bound = largest_block(precision, held, device)
             say(f"# largest {precision} block in the {held} layout: {side}^3 = {side**3:,} points, bound by {bound}")
             sizes = capacity_sizes(precision, held, device)
-        cases = [(f"block-{n:.0e}", block_scenario(n, precision, lane, layout, evaluation)) for n in sizes]
+        fast = math_ == "fast"
+        cases = [(f"block-{n:.0e}", block_scenario(n, precision, lane, layout, evaluation, fast)) for n in sizes]
         if ice:
-            cases.append(("ice_column", ice_scenario(precision, lane, layout, evaluation)))
-        baselines = lane == lanes[0] and layout == layouts[0] and evaluation == evaluations[0]
+            cases.append(("ice_column", ice_scenario(precision, lane, layout, evaluation, fast)))
+        baselines = (lane == lanes[0] and layout == layouts[0] and evaluation == evaluations[0]
+                     and math_ == maths[0])
         for case, config in cases:
             rec = bench_case(case, config, device, min_time_s, bandwidth)
             records.append(rec)
@@ -227,7 +233,8 @@ def run_bench(device: str, sizes: list[int], precisions: list[str], ice: bool = 
                 for base in (b for b in records if "baseline" in b and b["case"] == rec["case"]
                              and b["particles"] == rec["particles"]):
                     rec[f"speedup_over_{base['baseline']}"] = base["step_s"] / rec["step_s"]
-                    say(f"#   {rec['bond_evaluation']}, {rec['bond_layout']}, {rec['bond_lanes']} lanes: "
+                    say(f"#   {rec['bond_evaluation']}, {rec['bond_layout']}, {rec['bond_lanes']} lanes, "
+                        f"{rec['math']} math: "
                         f"{base['step_s'] / rec['step_s']:.2f}x {base['baseline']} (timed above)")
                 continue
             if precision == "float32" and case.startswith("block") and rec["particles"] <= numpy_max:
@@ -255,14 +262,14 @@ def _precision_ratios(records: list[dict]) -> None:
             r["fp64_over_fp32_step_time"] = r["step_s"] / base["step_s"]
 
 
-HEADER = (f"{'engine':<10}{'case':<12}{'prec':<8}{'eval':<9}{'layout':<9}{'lanes':>5}{'points':>11}{'bonds':>14}{'b/pt':>6}{'nbr s':>8}"
+HEADER = (f"{'engine':<10}{'case':<12}{'prec':<8}{'eval':<9}{'math':<6}{'layout':<9}{'lanes':>5}{'points':>11}{'bonds':>14}{'b/pt':>6}{'nbr s':>8}"
           f"{'warm s':>8}{'ms/step':>10}{'G bond/s':>10}{'sim s/s':>9}{'B/bond':>8}{'peak MiB':>9}{'BW frac':>8}{'kern/st':>8}")
 
 
 def format_record(r: dict) -> str:
     bw = r.get("bandwidth_fraction")
     return (f"{r.get('baseline', 'warp-pd'):<10}{r['case']:<12}{r['precision'][:7]:<8}"
-            f"{r.get('bond_evaluation', '-'):<9}{r.get('bond_layout', '-'):<9}"
+            f"{r.get('bond_evaluation', '-'):<9}{r.get('math', '-'):<6}{r.get('bond_layout', '-'):<9}"
             f"{r.get('bond_lanes', '-'):>5}"
             f"{r['particles']:>11,}{r['bonds']:>14,}{r['bonds_per_point']:>6.0f}"
             f"{r.get('neighbor_build_s', math.nan):>8.3f}"

@@ -283,6 +283,8 @@ def bench(
     evaluation: List[str] = typer.Option(["auto"], help="bond evaluation (numerics.bond_evaluation): auto, pairs, "
                                                         "packets or directed; several to compare, each against "
                                                         "the baselines timed beside the first"),
+    math: List[str] = typer.Option(["exact"], help="exact or fast (numerics.fast_math: approximate square roots "
+                                                   "and divisions in the CUDA bond forces); several to compare"),
 ):
     """Time the step: bond updates per second, memory, bandwidth, against numpy and LAMMPS."""
     import json as _json
@@ -307,11 +309,14 @@ def bench(
         for e in evaluation:
             if e not in ("auto", "pairs", "packets", "directed"):
                 raise WarpPdError(f"--evaluation must be auto, pairs, packets or directed, got {e!r}")
+        for f in math:
+            if f not in ("exact", "fast"):
+                raise WarpPdError(f"--math must be exact or fast, got {f!r}")
         typer.echo(HEADER)
         records = run_bench(dev, list(sizes) or default_sizes(dev), list(precision), ice, numpy_max, lammps_max,
                             min_time, peak_bandwidth * 1e9 if peak_bandwidth else None, say=typer.echo,
                             lanes=tuple(lanes), layouts=tuple(layout), to_capacity=to_capacity,
-                            evaluations=tuple(evaluation))
+                            evaluations=tuple(evaluation), maths=tuple(math))
     except WarpPdError as err:
         _fail(err)
     if json_ is not None:
