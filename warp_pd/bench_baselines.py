@@ -109,10 +109,38 @@ def lammps_baseline(config: Scenario, bonds: int, min_time_s: float = 1.0, threa
     `run 0` first, then timed runs with `pre no post no`. `bonds`: the directed bonds of the
     same lattice and horizon (warp-pd's count; LAMMPS's bond family holds the same pairs).
     """
+    threads = threads or os.cpu_count() or 1
+    lmp = lammps_block(config, threads)
+    if lmp is None:
+        return None
+    n = int(lmp.get_natoms())
+    steps, wall = time_lammps(lmp, min_time_s)
+    lmp.close()
+    step_s = wall / steps
+    return {"baseline": f"lammps-{threads}t", "device": "cpu", "device_name": f"LAMMPS peri/pmb/omp, {threads} threads",
+            "case": _case(n), "precision": "float64", "particles": n, "bonds": bonds, "bonds_per_point": bonds / n,
+            "steps": steps, "step_s": step_s, "bond_updates_per_s": bonds / step_s,
+            "simulated_s_per_wall_s": config.time.dt_s / step_s}
+
+
+def time_lammps(lmp, min_time_s: float) -> tuple[int, float]:
+    """Timed runs of a set-up LAMMPS block until min_time_s wall seconds: (steps, wall seconds)."""
+    steps, wall, chunk = 0, 0.0, 10
+    while wall < min_time_s:
+        t0 = time.perf_counter()
+        lmp.command(f"run {chunk} pre no post no")
+        wall += time.perf_counter() - t0
+        steps += chunk
+        chunk = min(chunk * 2, 1000)
+    return steps, wall
+
+
+def lammps_block(config: Scenario, threads: int):
+    """A LAMMPS instance holding the bench's block, precompressed and run 10 steps (its setup and
+    bond family built), or None where LAMMPS is not installed or does not load. Close it."""
     lammps = _load_lammps()
     if lammps is None:
         return None
-    threads = threads or os.cpu_count() or 1
     body, mat = config.body, config.material
     nx, ny, nz = body.shape
     dx = body.dx
@@ -150,17 +178,4 @@ displace_atoms all ramp y {half[1]} {-half[1]} y 0 {(ny - 1) * dx} units box
 displace_atoms all ramp z {half[2]} {-half[2]} z 0 {(nz - 1) * dx} units box
 run 10 post no
 """)
-    n = int(lmp.get_natoms())
-    steps, wall, chunk = 0, 0.0, 10
-    while wall < min_time_s:
-        t0 = time.perf_counter()
-        lmp.command(f"run {chunk} pre no post no")
-        wall += time.perf_counter() - t0
-        steps += chunk
-        chunk = min(chunk * 2, 1000)
-    lmp.close()
-    step_s = wall / steps
-    return {"baseline": f"lammps-{threads}t", "device": "cpu", "device_name": f"LAMMPS peri/pmb/omp, {threads} threads",
-            "case": _case(n), "precision": "float64", "particles": n, "bonds": bonds, "bonds_per_point": bonds / n,
-            "steps": steps, "step_s": step_s, "bond_updates_per_s": bonds / step_s,
-            "simulated_s_per_wall_s": config.time.dt_s / step_s}
+    return lmp
