@@ -193,6 +193,8 @@ def test_fields_shows_defaults_and_required():
 @pytest.mark.parametrize("args, words", [
     (["bench", "--sizes", "-5"], "--sizes"),
     (["bench", "--min-time", "0", "--no-ice"], "--min-time"),
+    (["bench", "--math", "approximate", "--no-ice"], "--math"),
+    (["bench", "--evaluation", "scalar", "--no-ice"], "--evaluation"),
     (["sweep", "bar", "--grid", "time.duration_s=0.001", "--workers", "-3", "--out", "OUT"], "--workers"),
     (["scenario", "bar", "--checkpoint-every", "-5", "--out", "OUT"], "--checkpoint-every"),
     (["scenario", "bar", "--checkpoint-every", "nan", "--out", "OUT"], "--checkpoint-every"),
