@@ -312,8 +312,8 @@ class Numerics:
         "that small bodies still fill the card", 0, choices=(0, 1, 2, 4, 8, 16, 32))
     fast_math: bool = spec(
         "CUDA: the bond forces with approximate square roots and divisions (nvcc --use_fast_math): "
-        "faster where the bond law's arithmetic limits the step, about 2 ulp per operation instead of "
-        "0.5 (docs/accuracy.md); no effect on the CPU", False)
+        "1.2-1.3x faster on an H200 (the step is bound by the bond law's arithmetic), about 2 ulp per "
+        "operation instead of 0.5 (docs/accuracy.md); no effect on the CPU", False)
     stiffness_iterations: int = spec(
         "most matrix-free Lanczos iterations for the sharp stable time step (stops when converged)", 80,
         check=positive)
