@@ -1,8 +1,12 @@
 """warp-pd against LAMMPS `peri/pmb` on the bench's blocks with the two timings interleaved:
-both engines hold the block at once and take turns, in ABBA order, for `--rounds` rounds of
-`--min-time` seconds each, so that the machine's drift (up to 2x within minutes on a shared
-2-core machine, benchmarks/timing_drift.py) falls on both alike. Prints each round's ms/step
-and the ratio LAMMPS / warp-pd per round, then the median ratio and the ratio of the minima.
+both engines hold the block at once and take turns, in ABBA order, for `--rounds` rounds, so
+that the machine's drift (up to 2x within minutes on a shared 2-core machine,
+benchmarks/timing_drift.py) falls on both alike. In each round both take the same number of
+steps (as many as LAMMPS takes in `--min-time` seconds in its first timing, rounded to whole
+blocks), so both have advanced the block through the same simulated time when a round ends:
+the precompressed block breaks as it expands, and broken bonds are cheaper. Prints each
+round's ms/step and the ratio LAMMPS / warp-pd, then the median ratio and the ratio of the
+minima.
 
     python benchmarks/interleaved_lammps.py --sizes 10000 --sizes 100000 --rounds 10
 """
@@ -45,18 +49,23 @@ for size in args.sizes or [10_000]:
         stepper = Stepper(solver, state, config.time.dt_s, block=10)
         stepper.run(stepper.block)  # compiles
 
+        probe, probe_s = time_lammps(lmp, args.min_time)  # sets the steps a round; LAMMPS runs ahead by these
+        per_round = max(stepper.block, round(probe * args.min_time / probe_s / stepper.block) * stepper.block)
+        stepper.run(probe)  # warp-pd to the same simulated time (LAMMPS's setup also ran 10 steps)
+
         def ours():
-            steps, wall = stepper.timed(stepper.block, args.min_time)
+            steps, wall = stepper.timed(stepper.block, float("inf"), max_steps=per_round)
             return wall / steps
 
         def theirs():
-            steps, wall = time_lammps(lmp, args.min_time)
+            steps, wall = time_lammps(lmp, 0.0, steps=per_round)
             return wall / steps
 
         plan = solver.plan
         evaluation = ("packets" if plan.packet_plan is not None else "pairs" if plan.pair_plan is not None
                       else "directed")
-        print(f"\nblock {size:.0e}: {model.n_points:,} points, {model.n_bonds:,} directed bonds, {evaluation}")
+        print(f"\nblock {size:.0e}: {model.n_points:,} points, {model.n_bonds:,} directed bonds, {evaluation}; "
+              f"{per_round} steps a round")
         print("| round | warp-pd ms/step | LAMMPS ms/step | LAMMPS / warp-pd |")
         print("|---|---|---|---|")
         w, l_ = [], []

@@ -123,8 +123,13 @@ def lammps_baseline(config: Scenario, bonds: int, min_time_s: float = 1.0, threa
             "simulated_s_per_wall_s": config.time.dt_s / step_s}
 
 
-def time_lammps(lmp, min_time_s: float) -> tuple[int, float]:
-    """Timed runs of a set-up LAMMPS block until min_time_s wall seconds: (steps, wall seconds)."""
+def time_lammps(lmp, min_time_s: float, steps: int | None = None) -> tuple[int, float]:
+    """Timed runs of a set-up LAMMPS block until min_time_s wall seconds, or exactly `steps`
+    steps in one run where given: (steps, wall seconds)."""
+    if steps is not None:
+        t0 = time.perf_counter()
+        lmp.command(f"run {steps} pre no post no")
+        return steps, time.perf_counter() - t0
     steps, wall, chunk = 0, 0.0, 10
     while wall < min_time_s:
         t0 = time.perf_counter()
