@@ -20,6 +20,7 @@ wp.init()
 from warp_pd.bench import _precompress, block_scenario  # noqa: E402
 from warp_pd.kernels import packets as packets_module  # noqa: E402
 from warp_pd.kernels.bonds import eval_bond_forces  # noqa: E402
+from warp_pd.kernels.types import BROKEN_BELOW  # noqa: E402
 from warp_pd.model import build_model  # noqa: E402
 from warp_pd.packet_plan import plan_packets  # noqa: E402
 from warp_pd.solver import Solver  # noqa: E402
@@ -59,6 +60,11 @@ with Solver(model, config.numerics, config.output.series_every_steps) as solver:
     per_slot, copy = (a.size * wp.types.type_size_in_bytes(a.dtype) / 2**20
                       for a in (state.plastic_stretch, state.packet_stretch.array))
     print(f"  the plastic stretch: {per_slot:.1f} MiB per slot, {copy:.1f} MiB the packets' copy")
+    # Lanes the packet kernel evaluates: every lane of an offset's packet with one intact bond.
+    live = state.packet_stretch.array.numpy() < BROKEN_BELOW  # (offsets, packets, lanes); no bond reads broken
+    evaluated = live.any(axis=-1)
+    print(f"  offset packets: {evaluated.mean():.1%} evaluated (one intact lane or more); of their lanes "
+          f"{live[evaluated].mean():.1%} intact bonds, {int(live.sum()):,} intact bonds in all")
     print(f"  max |acc difference| / max |acc| = {np.abs(a1 - a2).max() / np.abs(a1).max():.2e}; "
           f"points' broken bonds equal: {np.array_equal(b1, b2)} ({int((b1 - saved[1]).sum())} new); "
           f"plastic stretches equal: {np.array_equal(s1, s2)}")
