@@ -65,6 +65,8 @@ with Solver(model, config.numerics, config.output.series_every_steps) as solver:
     evaluated = live.any(axis=-1)
     print(f"  offset packets: {evaluated.mean():.1%} evaluated (one intact lane or more); of their lanes "
           f"{live[evaluated].mean():.1%} intact bonds, {int(live.sum()):,} intact bonds in all")
+    per_packet = np.bincount(live[evaluated].sum(axis=-1), minlength=9)[1:] / evaluated.sum()
+    print("  evaluated offset packets by intact lanes 1..8: " + ", ".join(f"{x:.1%}" for x in per_packet))
     print(f"  max |acc difference| / max |acc| = {np.abs(a1 - a2).max() / np.abs(a1).max():.2e}; "
           f"points' broken bonds equal: {np.array_equal(b1, b2)} ({int((b1 - saved[1]).sum())} new); "
           f"plastic stretches equal: {np.array_equal(s1, s2)}")
