@@ -35,7 +35,7 @@ ap.add_argument("--threads", type=int, default=0, help="threads of both engines 
 args = ap.parse_args()
 threads = args.threads or os.cpu_count() or 1
 
-print(f"CPU threads {threads}; rounds of {args.min_time} s, ABBA order")
+print(f"CPU threads {threads}; rounds of equal steps (about {args.min_time} s of LAMMPS), ABBA order")
 for size in args.sizes or [10_000]:
     config = block_scenario(size, "float32", evaluation=args.evaluation)
     config = dataclasses.replace(config, numerics=dataclasses.replace(config.numerics, cpu_threads=threads))
@@ -58,13 +58,11 @@ for size in args.sizes or [10_000]:
             return wall / steps
 
         def theirs():
-            steps, wall = time_lammps(lmp, 0.0, steps=per_round)
+            steps, wall = time_lammps(lmp, steps=per_round)
             return wall / steps
 
-        plan = solver.plan
-        evaluation = ("packets" if plan.packet_plan is not None else "pairs" if plan.pair_plan is not None
-                      else "directed")
-        print(f"\nblock {size:.0e}: {model.n_points:,} points, {model.n_bonds:,} directed bonds, {evaluation}; "
+        print(f"\nblock {size:.0e}: {model.n_points:,} points, {model.n_bonds:,} directed bonds, "
+              f"{solver.plan.evaluation}; "
               f"{per_round} steps a round")
         print("| round | warp-pd ms/step | LAMMPS ms/step | LAMMPS / warp-pd |")
         print("|---|---|---|---|")

@@ -28,6 +28,13 @@ class LaunchPlan:
     packet_plan: PacketPlan | None = None  # CPU: packets of points for SIMD bond forces
 
     @property
+    def evaluation(self) -> str:
+        """How the bond forces are evaluated: 'packets', 'pairs' (each bond once) or 'directed'."""
+        if self.packet_plan is not None:
+            return "packets"
+        return "pairs" if self.pair_plan is not None else "directed"
+
+    @property
     def partitions(self) -> int:
         """Slots of the broken-bond counters: one per band or range of points."""
         if self.packet_plan is not None:

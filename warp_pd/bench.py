@@ -144,8 +144,7 @@ def _bench_model(case: str, config: Scenario, device: str, model: Model, solver:
         "simulated_s_per_wall_s": config.time.dt_s / step_s, "dt_s": config.time.dt_s,
         "bytes_per_bond_bond_arrays": bond_b, "bytes_per_bond_all_arrays": all_b,
         "cpu_threads": solver.plan.cpu_threads,
-        "bond_evaluation": ("packets" if solver.plan.packet_plan is not None
-                            else "pairs" if solver.plan.pair_plan is not None else "directed"),
+        "bond_evaluation": solver.plan.evaluation,
         "bond_lanes": solver.plan.lanes, "bond_layout": model.bond_layout,
         "math": "fast" if solver.plan.fast_math else "exact",
         "peak_memory_bytes": (wp.get_mempool_used_mem_high(dev) if is_cuda

@@ -123,7 +123,7 @@ def lammps_baseline(config: Scenario, bonds: int, min_time_s: float = 1.0, threa
             "simulated_s_per_wall_s": config.time.dt_s / step_s}
 
 
-def time_lammps(lmp, min_time_s: float, steps: int | None = None) -> tuple[int, float]:
+def time_lammps(lmp, min_time_s: float = 1.0, steps: int | None = None) -> tuple[int, float]:
     """Timed runs of a set-up LAMMPS block until min_time_s wall seconds, or exactly `steps`
     steps in one run where given: (steps, wall seconds)."""
     if steps is not None:
