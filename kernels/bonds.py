@@ -6,7 +6,8 @@ per-slot arrays: bond-major on CUDA, so consecutive threads read consecutive wor
 point-major on the CPU (kernels/slots.py). The partner of a slot and
 its x0 are loaded (explicit layout) or, with `stencil`, computed from the lattice index and the
 stencil's tables (warp_pd/stencil.py, kernels/stencil.py): the same slots, the same values, the
-same arithmetic after. Both directions of a
+same arithmetic after. On CUDA the stencil's xi and |xi| come from its table per offset instead,
+equal to round-off, and its bond's two directions take opposite table vectors. Both directions of a
 bond are stored; each is evaluated from the same positions with the same arithmetic, so they
 break and yield together and the sum over a point's own bonds obeys Newton's third law
 without atomics. A broken bond is marked by a 1-byte flag, or, where the material also yields,
@@ -44,11 +45,15 @@ UNROLL = 2
 def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, breaks_in_compression: bool,
                       protected_points: bool, unroll: int = UNROLL,
                       capped: bool = False, corrected: bool = False, stencil: bool = False, tail: bool = False,
-                      fast_math: bool = False):
+                      fast_math: bool = False, references: bool = False):
     """With `tail`, the thread that finishes last then runs the structures' update
     (kernels/structure.py), which needs the whole launch's broken-bond counts: one launch.
-    `fast_math` compiles it with approximate square roots and divisions (CUDA)."""
+    `fast_math` compiles it with approximate square roots and divisions (CUDA). With
+    `references` (stencil only), xi and |xi| come from the stencil's table per offset
+    (warp_pd/stencil.py): no positions loaded, one square root a bond instead of two."""
+    references = references and stencil
     vec3 = vec3_of(scalar)
+    vec4 = wp.types.vector(4, scalar)
     advance_structures = advance_func(scalar)
     cell_position = position_func(vec3)
     in_stretch = plastic and damage  # broken bonds marked in the plastic stretch, no flag array
@@ -69,6 +74,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         class_rows: wp.array(dtype=wp.int16),
         class_step: wp.array(dtype=wp.int32),
         coords: wp.array(dtype=vec3),
+        reference: wp.array(dtype=vec4),
         alive: wp.array2d(dtype=wp.uint8),
         plastic_stretch: wp.array2d(dtype=scalar),
         unbreakable: wp.array(dtype=wp.uint8),
@@ -97,7 +103,9 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         t = wp.tid()
         lane = t / points_here  # consecutive threads: consecutive points, one lane
         i = t - lane * points_here + first_point
-        xi_i = x0[i]
+        xi_i = vec3()
+        if wp.static(not references):
+            xi_i = x0[i]
         u_i = u[i]
         count = bond_count[i]
         cell = wp.vec3i()
@@ -115,15 +123,24 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
             live = ints()
             pushes_only = ints()  # a broken bond that still resists compression (capped)
             sp_old = scalars()
-            x_j = vectors()
+            x_j = vectors()  # with `references`: xi itself
+            r0_table = scalars()
             for q in range(unroll):
                 kq = k + q * lanes
                 b = wp.min(kq, count - 1)  # past the end: a valid slot, ignored
                 slots[q] = b
                 if wp.static(stencil):
-                    offset = offsets[wp.int32(class_rows[row + b])]
+                    number = b  # a point with the whole stencil: slot k is offset k
+                    if count != stencil_size:
+                        number = wp.int32(class_rows[row + b])
+                    offset = offsets[number]
                     partners[q] = i + offset[3]
-                    x_j[q] = cell_position(cell_shift(cell, offset), dims, coords)
+                    if wp.static(references):
+                        ref = reference[number]
+                        x_j[q] = vec3(ref[0], ref[1], ref[2])
+                        r0_table[q] = ref[3]
+                    else:
+                        x_j[q] = cell_position(cell_shift(cell, offset), dims, coords)
                 else:
                     partners[q] = partner[b, i]
                 if kq < count:
@@ -149,9 +166,12 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                 if live[q] != 0:
                     j = partners[q]
                     b = slots[q]
-                    xi = x_j[q] - xi_i
+                    xi = x_j[q]
+                    r0 = r0_table[q]
+                    if wp.static(not references):
+                        xi = x_j[q] - xi_i
+                        r0 = wp.length(xi)
                     y = xi + (u_j[q] - u_i)
-                    r0 = wp.length(xi)
                     r = wp.length(y)
                     s = (r - r0) / r0
                     broke = False
@@ -234,12 +254,13 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
     kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
                                m.unbreakable is not None, capped=m.broken_bonds_push,
                                corrected=m.bond_factor is not None, stencil=m.stencil is not None,
-                               tail=tail is not None, fast_math=plan.fast_math)
+                               tail=tail is not None, fast_math=plan.fast_math,
+                               references=wp.get_device(m.device).is_cuda)
     if tail is not None and not takes_tail(plan):
         raise ValueError("the structures' update can end only a bond-force step of one launch")
     dt_s, every = tail or (0.0, 1)
     structures = structures_of(m, state) if tail is not None else _NO_STRUCTURES
-    inputs = [m.x0, state.u, m.partner_input, m.bond_count, *m.layout_inputs, state.bond_alive,
+    inputs = [m.x0, state.u, m.partner_input, m.bond_count, *m.layout_inputs, m.reference_input, state.bond_alive,
               state.plastic_stretch, m.unbreakable, m.bond_factor, m.c0, m.inv_delta2, m.volume_m3,
               1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield, m.s_cap]
     outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]

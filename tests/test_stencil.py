@@ -1,14 +1,15 @@
 """The stencil bond layout: partners and reference positions from the lattice index give the
-explicit layout's bonds, slots, forces, breaks and yields. The arithmetic of a bond is the
-same in both (xi = x0_j - x0_i from the same rounded positions), so on the CPU the two agree
-to the last bit; on CUDA the compiler may fuse the two layouts' operations differently, so
-there they agree to round-off."""
+explicit layout's bonds, slots, forces, breaks and yields. On the CPU the arithmetic of a bond
+is the same in both (xi = x0_j - x0_i from the same rounded positions), so the two agree to the
+last bit; on CUDA the stencil takes xi and |xi| from its table per offset, so there they agree
+to round-off."""
 
 import numpy as np
 import pytest
 import warp as wp
 
 from warp_pd.kernels.bonds import eval_bond_forces
+from warp_pd.kernels.types import BROKEN_BELOW
 from warp_pd.model import BOND_TOLERANCE, build_model
 from warp_pd.stencil import build_stencil
 from .conftest import Sim, make_scenario
@@ -78,12 +79,26 @@ def test_layouts_give_the_same_forces_breaks_and_yields(device, evaluation, extr
     (a, broken_a, total_a, dmg_a, sp_a), (b, broken_b, total_b, dmg_b, sp_b) = out["explicit"], out["stencil"]
     assert broken_a.sum() > 0 and (sp_a != 0).any()  # the field breaks and yields bonds
     assert np.array_equal(broken_a, broken_b) and total_a == total_b and dmg_a == dmg_b
-    assert np.array_equal(sp_a, sp_b)  # the same slots: per-bond state laid out identically
     if device == "cpu":
+        assert np.array_equal(sp_a, sp_b)  # the same slots: per-bond state laid out identically
         assert np.array_equal(a, b)
-    else:
-        # the same terms in the same order; contraction into FMAs may differ: |da| <= 1e-5 max|a|
-        assert np.abs(a - b).max() <= 1e-5 * np.abs(a).max()
+        return
+    # CUDA: the table's xi = d dx against x0_j - x0_i, whose positions carry half an ulp each:
+    # relative eps = 2 ulp(max|x0|) / dx in xi, so eps |s| in s = |y|/|xi| - 1; r - r0 is exact
+    # (Sterbenz) and r's rounding adds 2^-24 (1 + s), |ds| <= 2 eps |s| + 4 2^-24 (1 + |s|).
+    m = sim.model
+    eps = 2 * np.spacing(np.float32(np.abs(m.x0_host).max())) / m.dx_m
+    assert np.array_equal(sp_a >= BROKEN_BELOW, sp_b >= BROKEN_BELOW)  # the same slots, the same breaks
+    yielded = (sp_a != 0) & (sp_a < BROKEN_BELOW)
+    s = np.abs(sp_a[yielded]) + m.s_yield  # |s| of a yielded bond: s_p = s + s_Y
+    assert (np.abs(sp_a[yielded] - sp_b[yielded]) <= 2 * eps * s + 4 * 2.0**-24 * (1 + s)).all()
+    # a bond's force moves by c V |ds| / rho at most: |da_i| <= count_i c0 V ds_max / rho, with
+    # |s| of a bond that still pulls or pushes at most max(s0, |sc|, s_cap), c at most c0 x factor
+    s_lim = max(m.s0, abs(m.sc), m.s_cap) if np.isfinite(m.s0) else 1.0
+    ds = 2 * eps * s_lim + 4 * 2.0**-24 * (1 + s_lim)
+    factor = m.bond_factor.numpy().max() if m.bond_factor is not None else 1.0  # the surface correction's
+    bound = m.bond_count.numpy() * factor * m.c0 * m.volume_m3 * ds / m.density_kg_m3
+    assert (np.linalg.norm(a - b, axis=1) <= bound).all()
 
 
 def test_stencil_positions_are_x0_exactly():

@@ -156,9 +156,15 @@ class Model:
         return self.stencil.inputs if self.stencil is not None else self._placeholders()[1:7]
 
     @property
+    def reference_input(self) -> wp.array:
+        """The stencil's reference vector and length per offset (CUDA's directed kernel); a
+        placeholder in the explicit layout."""
+        return self.stencil.references if self.stencil is not None else self._placeholders()[10]
+
+    @property
     def pair_layout_inputs(self) -> list:
         """The stencil's further tables for the pair kernel; placeholders in the explicit layout."""
-        return self.stencil.pair_inputs if self.stencil is not None else self._placeholders()[7:]
+        return self.stencil.pair_inputs if self.stencil is not None else self._placeholders()[7:10]
 
     def _placeholders(self) -> list:
         """One-entry arrays of each table's type, for the arguments a layout does not read."""
@@ -169,7 +175,8 @@ class Model:
                 return wp.zeros(1, dtype=dtype, device=d)
 
             self._unread = [wp.zeros((1, 1), dtype=wp.int32, device=d), wp.vec3i(1, 1, 1), 0, one(wp.vec4i), one(wp.int16), one(wp.int32),
-                            one(self.vec3), one(wp.int32), one(wp.int16), one(wp.int32)]
+                            one(self.vec3), one(wp.int32), one(wp.int16), one(wp.int32),
+                            one(wp.types.vector(4, self.scalar))]
         return self._unread
 
     @property

@@ -13,6 +13,12 @@ Positions come from per-axis tables of x0's own values (origin + (a + 1/2) dx, r
 working precision), one table per index axis holding that coordinate in its physical
 component and zeros elsewhere: x0_i is the sum of three entries, exactly x0[i], so a bond's
 xi = x0_j - x0_i is the explicit kernel's to the last bit.
+
+On CUDA the directed kernel instead takes each offset's reference vector d dx and length |d dx|
+from a table of the stencil's own (`references`, computed in float64 and rounded once): no
+positions gathered, no square root for r0. Those differ from x0_j - x0_i, a difference of two
+rounded positions, by round-off (the table's are the nearer to the lattice's), which is what the
+kernel's bound on the two layouts' agreement there allows.
 """
 
 from __future__ import annotations
@@ -43,6 +49,7 @@ class Stencil:
     slot_of: wp.array  # int16, classes * S: compacted slot of stencil number s in the class, -1 if absent
     opposite: wp.array  # int32 per stencil number: that of -d
     coords: wp.array  # vec3 per axis coordinate (n0 + n1 + n2): x0's component along that axis [m]
+    references: wp.array  # vec4 per stencil number: its reference vector d dx [m] and length [m]
 
     @property
     def size(self) -> int:
@@ -118,6 +125,9 @@ def build_stencil(shape, origin_m, dx_m: float, horizon_ratio: float, tolerance:
         coords[start:start + dims[p], axis] = np.asarray(origin_m)[axis] + (np.arange(dims[p]) + 0.5) * dx_m
         start += dims[p]
     np_scalar = np.float32 if scalar is wp.float32 else np.float64
+    xi = np.zeros((S, 3))
+    xi[:, list(order)] = d * dx_m  # index axis p is physical axis order[p]
+    references = np.column_stack([xi, np.linalg.norm(xi, axis=1)]).astype(np_scalar)
 
     def arr(a, dtype):
         return wp.array(a, dtype=dtype, device=device)
@@ -127,5 +137,6 @@ def build_stencil(shape, origin_m, dx_m: float, horizon_ratio: float, tolerance:
         point_class_host=point_class.astype(np.int32),
         offsets=arr(offsets, wp.vec4i), class_rows=arr(rows.ravel(), wp.int16), class_step=arr(step, wp.int32),
         class_first_upper=arr(first_upper, wp.int32), slot_of=arr(slot_of.ravel(), wp.int16),
-        opposite=arr(opposite, wp.int32), coords=arr(coords.astype(np_scalar), vec3_of(scalar)))
+        opposite=arr(opposite, wp.int32), coords=arr(coords.astype(np_scalar), vec3_of(scalar)),
+        references=arr(references, wp.types.vector(4, scalar)))
 

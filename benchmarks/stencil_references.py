@@ -1,0 +1,46 @@
+"""The directed kernel's reference vectors: gathered positions (explicit layout), the stencil's
+per-axis position tables (x0_j - x0_i, the CPU's stencil arithmetic) and its table per offset
+(xi and |xi|, the CUDA default), on the bench's blocks and the ice case, in one run, each
+variant timed in turn for `--rounds` rounds.
+
+    python benchmarks/stencil_references.py --device cuda --sizes 0,1000000,10000000 --unrolls 2,4
+
+Size 0 is the ice_column case; lanes are chosen automatically.
+"""
+import argparse
+
+import warp_pd.kernels.bonds as bonds
+from warp_pd.bench import bench_case, block_scenario, ice_scenario
+
+ap = argparse.ArgumentParser()
+ap.add_argument("--device", default="cuda")
+ap.add_argument("--sizes", default="0,1000000,10000000")
+ap.add_argument("--unrolls", default="2")
+ap.add_argument("--rounds", type=int, default=2)
+ap.add_argument("--fast-math", action="store_true")
+ap.add_argument("--min-time", type=float, default=0.3)
+args = ap.parse_args()
+
+shipped = bonds.bond_force_kernel
+
+
+def variant(unroll: int, references: bool):
+    """The kernel factory with these two fixed (the explicit layout ignores `references`)."""
+    def factory(*a, **k):
+        return shipped(*a, **{**k, "unroll": unroll, "references": references})
+    return factory
+
+
+VARIANTS = (("explicit", "explicit", False), ("stencil, positions", "stencil", False),
+            ("stencil, references", "stencil", True))
+for n in (int(s) for s in args.sizes.split(",")):
+    for round_ in range(args.rounds):
+        for name, layout, references in VARIANTS:
+            for unroll in (int(u) for u in args.unrolls.split(",")):
+                bonds.bond_force_kernel = variant(unroll, references)  # looked up at each launch
+                config = (ice_scenario("float32", layout=layout, fast_math=args.fast_math) if n == 0 else
+                          block_scenario(n, "float32", layout=layout, fast_math=args.fast_math))
+                rec = bench_case("ice_column" if n == 0 else f"block-{n:.0e}", config, args.device, args.min_time)
+                print(f"round {round_ + 1} {rec['case']:<12} {name:<20} unroll {unroll} lanes {rec['bond_lanes']:>2} "
+                      f"{rec['step_s'] * 1e3:9.4f} ms/step {rec['bond_updates_per_s'] / 1e9:8.2f} G bond/s", flush=True)
+bonds.bond_force_kernel = shipped
