@@ -6,9 +6,13 @@ The pair kernel (kernels/pairs.py) walks one point's bonds at a time: scalar ari
 square root after another. On a full lattice box every point of a packet, points (a..a+7, b, c),
 has its partner across the same offset (dx, dy, dz) in the same relative place: the packet of
 row (b + dy, c + dz), shifted by dx lanes and spilling into the packet beside it. So the
-reference positions and displacements are kept as packets (per axis, eight values of
-consecutive x in one vector; rows padded to whole packets, ghost lanes have no bonds), and each
-offset is evaluated for eight bonds at once with the lane shift fixed at compile time.
+displacements are kept as packets (per axis, eight values of consecutive x in one vector; rows
+padded to whole packets, ghost lanes have no bonds), and each offset is evaluated for eight
+bonds at once with the lane shift fixed at compile time. The eight bonds of an offset share one
+reference vector d dx, so it and its length come from a table per offset (computed in float64,
+rounded once), not from positions: one square root and no division for the stretch, s =
+(r - r0) / r0 as (r - r0) (1 / r0). Against the pair kernel's x0_j - x0_i (two rounded
+positions) that moves s by round-off.
 
 The bond state stays where every other kernel, the checkpoints and the outputs read it: the
 per-slot plastic stretch. The kernel reads a copy of it in its own layout, eight stretches a
@@ -64,7 +68,7 @@ class PacketPlan:
     rev: wp.array  # vec8i, the same shape: flat index of the upper end's slot
     point_id: wp.array  # vec8i per packet: the point in each lane, -1 for ghost lanes
     point_lane: wp.array  # int32 per point: its packet x LANES + lane
-    x0: wp.array  # vecN (3, packets + 2 halo): reference positions per axis [m]
+    reference: wp.array  # (upper offsets, 5): the bond's x0_j - x0_i [m], |x0_j - x0_i| [m], 1 / that [1/m]
     u: wp.array  # vecN, the same shape: displacements, packed each step [m]
     acc_own: wp.array  # vecN, the same shape: forces on the lower ends / density [m/s^2]
     acc_partner: wp.array  # vecN, the same shape: forces on the upper ends / density [m/s^2]
@@ -108,7 +112,7 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
 
     @wp.kernel(module="unique", enable_backward=False, module_options={"cpu_compiler_flags": _simd_flags()})
     def packet_forces(
-        x0: wp.array2d(dtype=vecn),
+        reference: wp.array2d(dtype=scalar),
         u: wp.array2d(dtype=vecn),
         group: wp.array(dtype=wp.int32),
         delta: wp.array(dtype=wp.int32),
@@ -138,9 +142,6 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
     ):
         packet = order[wp.tid()]
         p = packet + halo
-        xa = x0[0, p]
-        ya = x0[1, p]
-        za = x0[2, p]
         ua = u[0, p]
         va = u[1, p]
         wa = u[2, p]
@@ -167,59 +168,43 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
                     hi = q + 1
                 if wp.static(g - reach_x < 0):
                     lo = q - 1
-                xb = vecn()
-                yb = vecn()
-                zb = vecn()
                 ub = vecn()
                 vb = vecn()
                 wb = vecn()
-                x_lo = x0[0, lo]
-                y_lo = x0[1, lo]
-                z_lo = x0[2, lo]
                 u_lo = u[0, lo]
                 v_lo = u[1, lo]
                 w_lo = u[2, lo]
-                x_q = x0[0, q]
-                y_q = x0[1, q]
-                z_q = x0[2, q]
                 u_q = u[0, q]
                 v_q = u[1, q]
                 w_q = u[2, q]
-                x_hi = x0[0, hi]
-                y_hi = x0[1, hi]
-                z_hi = x0[2, hi]
                 u_hi = u[0, hi]
                 v_hi = u[1, hi]
                 w_hi = u[2, hi]
                 for l in range(wp.static(LANES)):
                     # lane l + dx of q; below 0 from packet `lo` (dx < 0), from LANES up from `hi`
                     if wp.static(l + g - reach_x >= LANES):
-                        xb[l] = x_hi[wp.static(l + g - reach_x - LANES)]
-                        yb[l] = y_hi[wp.static(l + g - reach_x - LANES)]
-                        zb[l] = z_hi[wp.static(l + g - reach_x - LANES)]
                         ub[l] = u_hi[wp.static(l + g - reach_x - LANES)]
                         vb[l] = v_hi[wp.static(l + g - reach_x - LANES)]
                         wb[l] = w_hi[wp.static(l + g - reach_x - LANES)]
                     elif wp.static(l + g - reach_x < 0):
-                        xb[l] = x_lo[wp.static(l + g - reach_x + LANES)]
-                        yb[l] = y_lo[wp.static(l + g - reach_x + LANES)]
-                        zb[l] = z_lo[wp.static(l + g - reach_x + LANES)]
                         ub[l] = u_lo[wp.static(l + g - reach_x + LANES)]
                         vb[l] = v_lo[wp.static(l + g - reach_x + LANES)]
                         wb[l] = w_lo[wp.static(l + g - reach_x + LANES)]
                     else:
-                        xb[l] = x_q[wp.static(l + g - reach_x)]
-                        yb[l] = y_q[wp.static(l + g - reach_x)]
-                        zb[l] = z_q[wp.static(l + g - reach_x)]
                         ub[l] = u_q[wp.static(l + g - reach_x)]
                         vb[l] = v_q[wp.static(l + g - reach_x)]
                         wb[l] = w_q[wp.static(l + g - reach_x)]
-                ex = xb - xa
-                ey = yb - ya
-                ez = zb - za
-                yx = ex + (ub - ua)
-                yy = ey + (vb - va)
-                yz = ez + (wb - wa)
+                ex = reference[m, 0]
+                ey = reference[m, 1]
+                ez = reference[m, 2]
+                r0 = reference[m, 3]
+                inv_r0 = reference[m, 4]
+                c = c0
+                if wp.static(parabolic):
+                    c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
+                yx = (ub - ua) + vecn(ex)
+                yy = (vb - va) + vecn(ey)
+                yz = (wb - wa) + vecn(ez)
                 held = veci()
                 if wp.static(protected_points):
                     for l in range(wp.static(LANES)):
@@ -231,9 +216,8 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
                 new_sp = vecn()
                 changed = int(0)
                 for l in range(wp.static(LANES)):
-                    r0 = wp.sqrt(ex[l] * ex[l] + ey[l] * ey[l] + ez[l] * ez[l])
                     r = wp.sqrt(yx[l] * yx[l] + yy[l] * yy[l] + yz[l] * yz[l])
-                    s = (r - r0) / r0
+                    s = (r - r0) * inv_r0
                     # integer selects, not branches or bools, so that the eight lanes stay one SIMD block
                     live = wp.where(sp[l] < scalar(BROKEN_BELOW), 1, 0)
                     over = wp.where(s >= s0, 1, 0)
@@ -249,9 +233,6 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
                         yields = wp.where(elastic != 0, 0, yields)
                     plastic = wp.where(yields != 0, s + s_yield, sp[l])
                     new_sp[l] = wp.where(broke != 0, scalar(BROKEN_STRETCH), plastic)
-                    c = c0
-                    if wp.static(parabolic):
-                        c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
                     pulls = wp.where(r > scalar(0.0), live - broke, 0)
                     gain[l] = wp.where(pulls != 0, c * (s - plastic) * volume / r * inv_density, scalar(0.0))
                     newly[l] = newly[l] + broke
@@ -372,7 +353,7 @@ def packet_stretch_of(state, plan: PacketPlan) -> PacketStretch:
     if mirror is None or mirror.plan is not plan or mirror.source is not source:
         flat = wp.array(ptr=source.ptr, dtype=source.dtype, shape=(source.size,), device=source.device, copy=False)
         mirror = state.packet_stretch = PacketStretch(plan, source, flat, wp.empty(
-            plan.own.shape, dtype=plan.x0.dtype, device=source.device))
+            plan.own.shape, dtype=plan.u.dtype, device=source.device))
     if not mirror.synced:
         gather = pack_kernels(source.dtype)[2]
         wp.launch(gather, dim=plan.own.shape, inputs=[plan.own, mirror.flat], outputs=[mirror.array],

@@ -14,6 +14,7 @@ from warp_pd.packet_plan import lattice_cells
 from warp_pd.solver import Solver
 
 from .conftest import make_scenario
+from .roundoff import force_bound, stretch_bound
 
 # The packets run along z, the longest side (19 points: rows of three packets, the last with five
 # ghost lanes), which is not the axis that runs fastest in the point index (x, the fewest points);
@@ -66,13 +67,18 @@ def test_packets_give_the_pair_kernels_forces_breaks_and_yields(zones, body):
     (a1, s1, b1, t1, d1), (a2, s2, b2, t2, d2) = results["pairs"], results["packets"]
     real = s1 != 0
     assert (s1 >= BROKEN_BELOW).sum() > 0 and ((s1 < BROKEN_BELOW) & real).sum() > 0  # both happened
-    # The same bonds break and yield, to the same plastic stretch: each bond's arithmetic is the
-    # pair kernel's. The forces are the same terms summed in another order: float32 round-off,
-    # a few 1e-7 of the largest (about 100 terms a point).
+    # The same bonds break and yield, to the plastic stretch's round-off: the packets take the
+    # reference vector d dx per offset, the pair kernel x0_j - x0_i (tests/roundoff.py). The
+    # forces also sum the terms in another order: float32 round-off, a few 1e-7 of the largest
+    # (about 100 terms a point).
     assert np.array_equal(s1 >= BROKEN_BELOW, s2 >= BROKEN_BELOW)
-    np.testing.assert_allclose(s2, s1, rtol=1e-6, atol=0)
     assert np.array_equal(b1, b2) and t1 == t2 and d1 == d2
-    assert np.abs(a2 - a1).max() <= 2e-6 * np.abs(a1).max()
+    with _solver("pairs", body=body) as solver:
+        model = solver.model
+    intact = s1 < BROKEN_BELOW
+    s = np.where(s1[intact] != 0, np.abs(s1[intact]) + model.s_yield, model.s_yield)  # |s| where it yields
+    assert (np.abs(s2[intact] - s1[intact]) <= stretch_bound(model, s)).all()
+    assert (np.abs(a2 - a1).max(axis=1) <= force_bound(model) + 2e-6 * np.abs(a1).max()).all()
 
 
 def test_packets_give_the_same_bits_on_one_and_two_threads():
@@ -107,15 +113,19 @@ def test_packets_follow_a_state_assigned_after_a_step():
 def test_packets_step_like_pairs():
     """Twenty steps of the whole solver: the same breaks, displacements to round-off."""
     runs = {}
+    steps, dt = 20, 1e-5
     for evaluation in ("pairs", "packets"):
         with _solver(evaluation) as solver:
             state = _rough_state(solver)
-            for _ in range(20):
-                solver.step(state, 1e-5)
+            for _ in range(steps):
+                solver.step(state, dt)
             runs[evaluation] = (state.u.numpy(), state.broken_count.numpy())
+            da = force_bound(solver.model).max()
     (u1, b1), (u2, b2) = runs["pairs"], runs["packets"]
     assert np.array_equal(b1, b2)
-    assert np.abs(u2 - u1).max() <= 1e-5 * np.abs(u1).max()
+    # The accelerations differ by |da| <= force_bound (the reference vectors, tests/roundoff.py),
+    # which the steps sum: |du| <= n (n + 1) / 2 dt^2 max|da|; plus the sums' order, 1e-5 of |u|.
+    assert np.abs(u2 - u1).max() <= steps * (steps + 1) / 2 * dt**2 * da + 1e-5 * np.abs(u1).max()
 
 
 def test_lattice_cells_only_for_a_box_in_index_order():

@@ -13,6 +13,7 @@ from warp_pd.kernels.types import BROKEN_BELOW
 from warp_pd.model import BOND_TOLERANCE, build_model
 from warp_pd.stencil import build_stencil
 from .conftest import Sim, make_scenario
+from .roundoff import force_bound, stretch_bound
 from .test_neighbors import brute_force_bonds
 
 
@@ -83,22 +84,13 @@ def test_layouts_give_the_same_forces_breaks_and_yields(device, evaluation, extr
         assert np.array_equal(sp_a, sp_b)  # the same slots: per-bond state laid out identically
         assert np.array_equal(a, b)
         return
-    # CUDA: the table's xi = d dx against x0_j - x0_i, whose positions carry half an ulp each:
-    # relative eps = 2 ulp(max|x0|) / dx in xi, so eps |s| in s = |y|/|xi| - 1; r - r0 is exact
-    # (Sterbenz) and r's rounding adds 2^-24 (1 + s), |ds| <= 2 eps |s| + 4 2^-24 (1 + |s|).
+    # CUDA: xi and |xi| from the stencil's table (d dx) against x0_j - x0_i: round-off (tests/roundoff.py)
     m = sim.model
-    eps = 2 * np.spacing(np.float32(np.abs(m.x0_host).max())) / m.dx_m
     assert np.array_equal(sp_a >= BROKEN_BELOW, sp_b >= BROKEN_BELOW)  # the same slots, the same breaks
     yielded = (sp_a != 0) & (sp_a < BROKEN_BELOW)
     s = np.abs(sp_a[yielded]) + m.s_yield  # |s| of a yielded bond: s_p = s + s_Y
-    assert (np.abs(sp_a[yielded] - sp_b[yielded]) <= 2 * eps * s + 4 * 2.0**-24 * (1 + s)).all()
-    # a bond's force moves by c V |ds| / rho at most: |da_i| <= count_i c0 V ds_max / rho, with
-    # |s| of a bond that still pulls or pushes at most max(s0, |sc|, s_cap), c at most c0 x factor
-    s_lim = max(m.s0, abs(m.sc), m.s_cap) if np.isfinite(m.s0) else 1.0
-    ds = 2 * eps * s_lim + 4 * 2.0**-24 * (1 + s_lim)
-    factor = m.bond_factor.numpy().max() if m.bond_factor is not None else 1.0  # the surface correction's
-    bound = m.bond_count.numpy() * factor * m.c0 * m.volume_m3 * ds / m.density_kg_m3
-    assert (np.linalg.norm(a - b, axis=1) <= bound).all()
+    assert (np.abs(sp_a[yielded] - sp_b[yielded]) <= stretch_bound(m, s)).all()
+    assert (np.linalg.norm(a - b, axis=1) <= force_bound(m)).all()
 
 
 def test_stencil_positions_are_x0_exactly():

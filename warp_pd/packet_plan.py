@@ -105,8 +105,10 @@ def plan_packets(model, threads: int, required: bool = True) -> PacketPlan | Non
 
     scalar = model.scalar
     vecn, veci = packet_types(scalar)
-    x0 = np.zeros((3, total, LANES), np.float32 if scalar is wp.float32 else np.float64)
-    x0[:, packet, lane] = model.x0.numpy().T
+    # each offset's x0_j - x0_i, the lattice vector d dx exactly in float64, its length and inverse
+    xi = np.rint((model.x0_host[j[first_of]] - model.x0_host[i[first_of]]) / model.dx_m) * model.dx_m
+    r0 = np.linalg.norm(xi, axis=1)
+    reference = np.column_stack([xi, r0, 1.0 / r0]).astype(np.float32 if scalar is wp.float32 else np.float64)
 
     def arr(a, dtype):
         return wp.array(a, dtype=dtype, device=model.device)
@@ -115,7 +117,8 @@ def plan_packets(model, threads: int, required: bool = True) -> PacketPlan | Non
     return PacketPlan(reach_x=reach_x, halo=halo, group=arr(group, wp.int32),
                       delta=arr(delta.astype(np.int32), wp.int32), linear=arr(linear.astype(np.int32), wp.int32),
                       own=arr(own, veci), rev=arr(rev, veci), point_id=arr(ids, veci),
-                      point_lane=arr((packet * LANES + lane).astype(np.int32), wp.int32), x0=arr(x0, vecn),
+                      point_lane=arr((packet * LANES + lane).astype(np.int32), wp.int32),
+                      reference=wp.array(reference, dtype=scalar, device=model.device),
                       u=wp.zeros((3, total), dtype=vecn, device=model.device),
                       acc_own=wp.zeros((3, total), dtype=vecn, device=model.device),
                       acc_partner=wp.zeros((3, total), dtype=vecn, device=model.device),
