@@ -10,9 +10,9 @@ displacements are kept as packets (per axis, eight values of consecutive x in on
 padded to whole packets, ghost lanes have no bonds), and each offset is evaluated for eight
 bonds at once with the lane shift fixed at compile time. The eight bonds of an offset share one
 reference vector d dx, so it and its length come from a table per offset (computed in float64,
-rounded once), not from positions: one square root and no division for the stretch, s =
-(r - r0) / r0 as (r - r0) (1 / r0). Against the pair kernel's x0_j - x0_i (two rounded
-positions) that moves s by round-off.
+rounded once), not from positions: one square root a lane, and the stretch as (r^2 - r0^2) /
+(r0 (r + r0)), which is exactly 0 at rest and has no cancellation. Against the pair kernel's
+(r - r0) / r0 from x0_j - x0_i (two rounded positions) that moves s by round-off.
 
 The bond state stays where every other kernel, the checkpoints and the outputs read it: the
 per-slot plastic stretch. The kernel reads a copy of it in its own layout, eight stretches a
@@ -154,10 +154,10 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
         for g in range(wp.static(groups)):
             for m in range(group[g], group[g + 1]):
                 sp = mirror[m, p]  # a lane without a bond reads as broken
-                lowest = scalar(BROKEN_STRETCH)
+                intact = int(0)  # a count of selects: one vector compare and a mask, where a min is eight
                 for l in range(wp.static(LANES)):
-                    lowest = wp.min(lowest, sp[l])
-                if lowest >= scalar(BROKEN_BELOW):
+                    intact += wp.where(sp[l] < scalar(BROKEN_BELOW), 1, 0)
+                if intact == 0:
                     continue  # no intact bond in the packet
                 # The partner of lane l is lane l + dx of packet q (dx = g - reach_x), spilling
                 # into the packet after (dx > 0) or before (dx < 0).
@@ -202,9 +202,12 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
                 c = c0
                 if wp.static(parabolic):
                     c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
-                yx = (ub - ua) + vecn(ex)
-                yy = (vb - va) + vecn(ey)
-                yz = (wb - wa) + vecn(ez)
+                etax = ub - ua
+                etay = vb - va
+                etaz = wb - wa
+                yx = etax + vecn(ex)
+                yy = etay + vecn(ey)
+                yz = etaz + vecn(ez)
                 held = veci()
                 if wp.static(protected_points):
                     for l in range(wp.static(LANES)):
@@ -217,7 +220,13 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
                 changed = int(0)
                 for l in range(wp.static(LANES)):
                     r = wp.sqrt(yx[l] * yx[l] + yy[l] * yy[l] + yz[l] * yz[l])
-                    s = (r - r0) * inv_r0
+                    # s = (r - r0) / r0 = (r^2 - r0^2) / (r0 (r + r0)), r^2 - r0^2 = eta . (xi + y):
+                    # no cancellation, and exactly 0 at rest (the table's r0 need not be |xi| as rounded
+                    # here); one division for s and 1 / r, the latter = (r + r0) / (r (r + r0))
+                    dr2 = etax[l] * (ex + yx[l]) + etay[l] * (ey + yy[l]) + etaz[l] * (ez + yz[l])
+                    inv = scalar(1.0) / (r * (r + r0))
+                    s = wp.where(r > scalar(0.0), dr2 * inv_r0 * (r * inv), scalar(-1.0))
+                    inv_r = (r + r0) * inv
                     # integer selects, not branches or bools, so that the eight lanes stay one SIMD block
                     live = wp.where(sp[l] < scalar(BROKEN_BELOW), 1, 0)
                     over = wp.where(s >= s0, 1, 0)
@@ -234,7 +243,7 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
                     plastic = wp.where(yields != 0, s + s_yield, sp[l])
                     new_sp[l] = wp.where(broke != 0, scalar(BROKEN_STRETCH), plastic)
                     pulls = wp.where(r > scalar(0.0), live - broke, 0)
-                    gain[l] = wp.where(pulls != 0, c * (s - plastic) * volume / r * inv_density, scalar(0.0))
+                    gain[l] = wp.where(pulls != 0, c * (s - plastic) * volume * inv_r * inv_density, scalar(0.0))
                     newly[l] = newly[l] + broke
                     changed += wp.where(new_sp[l] != sp[l], 1, 0)
                 fx = wp.cw_mul(gain, yx)

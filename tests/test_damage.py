@@ -61,7 +61,8 @@ def test_bond_lanes_give_the_same_forces(device):
     # of <= 125 terms in float32, eps32 = 6e-8), here taken as 1e-5 max|a|.
     results = []
     for lanes in (1, 4, 32):
-        cfg = make_scenario(body={"points": [14, 10, 8]}, numerics={"bond_lanes": lanes})
+        # the directed kernel at every lane count (one lane on the CPU would take the packets)
+        cfg = make_scenario(body={"points": [14, 10, 8]}, numerics={"bond_lanes": lanes, "bond_evaluation": "directed"})
         sim = Sim(cfg, device)
         model, state = sim.model, sim.state
         assert sim.solver.plan.lanes == lanes

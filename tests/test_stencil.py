@@ -180,3 +180,19 @@ def test_the_stencil_builds_and_estimates_without_stored_partners(monkeypatch, c
     assert (steps.sharp_s, steps.eq20_s) == (explicit.sharp_s, explicit.eq20_s)
     if correction != "none":
         assert np.array_equal(model.bond_factor.numpy(), explicit_model.bond_factor.numpy())
+
+
+@pytest.mark.parametrize("evaluation, layout", [("directed", "explicit"), ("directed", "stencil"),
+                                                ("pairs", "explicit"), ("packets", "explicit")])
+def test_an_undeformed_body_feels_no_force(device, evaluation, layout):
+    # u = 0: every bond's stretch is exactly 0 however its reference vector and length were
+    # rounded (the stencil's and the packets' tables give them apart from the positions), so
+    # the accelerations are exactly 0, at the faces too, far from the origin, in float32.
+    if evaluation != "directed" and device != "cpu":
+        pytest.skip("pairs and packets run on the CPU only")
+    cfg = make_scenario(body={"points": [9, 7, 5], "origin_m": [103.7, -57.3, 11.1], "spacing_m": 0.0937},
+                        numerics={"precision": "float32", "bond_layout": layout, "bond_evaluation": evaluation})
+    sim = Sim(cfg, device)
+    eval_bond_forces(sim.model, sim.state, sim.solver.plan)
+    assert sim.solver.plan.evaluation == evaluation
+    assert not np.any(sim.state.acceleration()) and sim.state.broken_count.numpy().sum() == 0
