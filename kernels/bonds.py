@@ -232,6 +232,12 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
 _NO_STRUCTURES = Structures()  # the argument of a launch without the tail (never read)
 
 
+def takes_reference_table(model: ModelArrays) -> bool:
+    """Whether the directed kernel takes the stencil's xi and |xi| from its table per offset: on
+    CUDA; on the CPU it takes the positions, so that there the two layouts agree bit for bit."""
+    return model.stencil is not None and wp.get_device(model.device).is_cuda
+
+
 def takes_tail(plan: LaunchPlan) -> bool:
     """Whether the bond forces are one launch, which the structures' update can end."""
     return plan.pair_plan is None and plan.packet_plan is None and len(plan.partition_bounds) == 2
@@ -260,7 +266,7 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
                                m.unbreakable is not None, capped=m.broken_bonds_push,
                                corrected=m.bond_factor is not None, stencil=m.stencil is not None,
                                tail=tail is not None, fast_math=plan.fast_math,
-                               references=wp.get_device(m.device).is_cuda)
+                               references=takes_reference_table(m))
     if tail is not None and not takes_tail(plan):
         raise ValueError("the structures' update can end only a bond-force step of one launch")
     dt_s, every = tail or (0.0, 1)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import warp as wp
 
+from warp_pd.kernels import bonds
 from warp_pd.kernels.bonds import eval_bond_forces
 from warp_pd.kernels.types import BROKEN_BELOW
 from warp_pd.model import BOND_TOLERANCE, build_model
@@ -64,12 +65,12 @@ def _crack_and_squeeze(x):
     return u + 2e-3 * np.sin(7.0 * x)  # beyond yield in compression in places: yields
 
 
-@pytest.mark.parametrize("evaluation", ["directed", "pairs"])
-@pytest.mark.parametrize("extra", [{}, {"material": {"broken_bond_compression": "capped"}},
-                                   {"body": {"points": [10, 6, 3], "surface_correction": "energy"}}])
-def test_layouts_give_the_same_forces_breaks_and_yields(device, evaluation, extra):
-    if evaluation == "pairs" and device != "cpu":
-        pytest.skip("pairs run on the CPU only")
+FIELDS = [{}, {"material": {"broken_bond_compression": "capped"}},
+          {"body": {"points": [10, 6, 3], "surface_correction": "energy"}}]
+
+
+def _both_layouts(device, evaluation, extra):
+    """(model, explicit's results, the stencil's) under _crack_and_squeeze."""
     out = {}
     for layout in ("explicit", "stencil"):
         changes = {"body": {"points": [11, 7, 5]}, "numerics": {"bond_layout": layout, "bond_evaluation": evaluation}}
@@ -77,20 +78,41 @@ def test_layouts_give_the_same_forces_breaks_and_yields(device, evaluation, extr
             changes[section] = {**changes.get(section, {}), **values}
         sim, out[layout] = _loaded(make_scenario(**changes), device, _crack_and_squeeze)
         assert sim.model.bond_layout == layout
-    (a, broken_a, total_a, dmg_a, sp_a), (b, broken_b, total_b, dmg_b, sp_b) = out["explicit"], out["stencil"]
-    assert broken_a.sum() > 0 and (sp_a != 0).any()  # the field breaks and yields bonds
-    assert np.array_equal(broken_a, broken_b) and total_a == total_b and dmg_a == dmg_b
-    if device == "cpu":
-        assert np.array_equal(sp_a, sp_b)  # the same slots: per-bond state laid out identically
-        assert np.array_equal(a, b)
-        return
-    # CUDA: xi and |xi| from the stencil's table (d dx) against x0_j - x0_i: round-off (tests/roundoff.py)
-    m = sim.model
+    a, b = out["explicit"], out["stencil"]
+    assert a[1].sum() > 0 and (a[4] != 0).any()  # the field breaks and yields bonds
+    assert np.array_equal(a[1], b[1]) and a[2] == b[2] and a[3] == b[3]  # broken per point, in all, damage
+    return sim.model, a, b
+
+
+def _agree_to_roundoff(m, a, b):
+    """xi and |xi| from the stencil's table (d dx) against x0_j - x0_i (tests/roundoff.py)."""
+    (acc_a, *_, sp_a), (acc_b, *_, sp_b) = a, b
     assert np.array_equal(sp_a >= BROKEN_BELOW, sp_b >= BROKEN_BELOW)  # the same slots, the same breaks
     yielded = (sp_a != 0) & (sp_a < BROKEN_BELOW)
     s = np.abs(sp_a[yielded]) + m.s_yield  # |s| of a yielded bond: s_p = s + s_Y
     assert (np.abs(sp_a[yielded] - sp_b[yielded]) <= stretch_bound(m, s)).all()
-    assert (np.linalg.norm(a - b, axis=1) <= force_bound(m)).all()
+    assert (np.linalg.norm(acc_a - acc_b, axis=1) <= force_bound(m)).all()
+
+
+@pytest.mark.parametrize("evaluation", ["directed", "pairs"])
+@pytest.mark.parametrize("extra", FIELDS)
+def test_layouts_give_the_same_forces_breaks_and_yields(device, evaluation, extra):
+    if evaluation == "pairs" and device != "cpu":
+        pytest.skip("pairs run on the CPU only")
+    m, a, b = _both_layouts(device, evaluation, extra)
+    if device == "cpu":
+        assert np.array_equal(a[4], b[4])  # the same slots: per-bond state laid out identically
+        assert np.array_equal(a[0], b[0])
+    else:
+        _agree_to_roundoff(m, a, b)
+
+
+@pytest.mark.parametrize("extra", FIELDS)
+def test_the_reference_table_agrees_with_the_positions_on_the_cpu(monkeypatch, extra):
+    # CUDA's stencil arithmetic (xi and |xi| from the table per offset) compiled for the CPU,
+    # so that the CPU's CI checks it as well.
+    monkeypatch.setattr(bonds, "takes_reference_table", lambda model: model.stencil is not None)
+    _agree_to_roundoff(*_both_layouts("cpu", "directed", extra))
 
 
 def test_stencil_positions_are_x0_exactly():
@@ -182,14 +204,17 @@ def test_the_stencil_builds_and_estimates_without_stored_partners(monkeypatch, c
         assert np.array_equal(model.bond_factor.numpy(), explicit_model.bond_factor.numpy())
 
 
-@pytest.mark.parametrize("evaluation, layout", [("directed", "explicit"), ("directed", "stencil"),
-                                                ("pairs", "explicit"), ("packets", "explicit")])
-def test_an_undeformed_body_feels_no_force(device, evaluation, layout):
+@pytest.mark.parametrize("evaluation, layout, table", [("directed", "explicit", False), ("directed", "stencil", False),
+                                                       ("directed", "stencil", True), ("pairs", "explicit", False),
+                                                       ("packets", "explicit", False)])
+def test_an_undeformed_body_feels_no_force(device, evaluation, layout, table, monkeypatch):
     # u = 0: every bond's stretch is exactly 0 however its reference vector and length were
     # rounded (the stencil's and the packets' tables give them apart from the positions), so
     # the accelerations are exactly 0, at the faces too, far from the origin, in float32.
     if evaluation != "directed" and device != "cpu":
         pytest.skip("pairs and packets run on the CPU only")
+    if table:  # the stencil's table (CUDA's arithmetic) on any device
+        monkeypatch.setattr(bonds, "takes_reference_table", lambda model: model.stencil is not None)
     cfg = make_scenario(body={"points": [9, 7, 5], "origin_m": [103.7, -57.3, 11.1], "spacing_m": 0.0937},
                         numerics={"precision": "float32", "bond_layout": layout, "bond_evaluation": evaluation})
     sim = Sim(cfg, device)
