@@ -316,7 +316,7 @@ def eval_pair_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -
 def eval_packet_forces(model, state, plan) -> None:
     """acc <- the bond forces over density, through the packets: the stretch's copy gathered where
     the state's is new or was written (State.bond_state_changed), pack u, the bands of each
-    phase on the CPU threads at once (the phases one after the other), unpack."""
+    phase on the CPU threads at once (the packets have one phase: kernels/packets.py), unpack."""
     m, pk = model, plan.packet_plan
     pack, unpack, _ = pack_kernels(m.scalar)
     d = m.device
@@ -327,11 +327,12 @@ def eval_packet_forces(model, state, plan) -> None:
     inputs = [pk.reference, pk.u, pk.group, pk.delta, pk.linear, pk.own, pk.rev, pk.point_id, m.bond_count, m.unbreakable,
               mirror.flat, mirror.array, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc,
               m.s_yield, pk.halo]
-    outputs = [pk.acc_own, pk.acc_partner, state.broken_count, state.broken_total, state.damage_sum]
+    outputs = [pk.acc_own, pk.acc_partner, pk.broken_partner, state.broken_count, state.broken_total, state.damage_sum]
 
     def launch_band(order):
         launch(kernel, order.shape[0], inputs + [order, pk.band_size], outputs, d, state)
 
     for launches in pk.phases:
         launch_together(plan.pool, launch_band, launches)
-    launch(unpack, m.n_points, [pk.point_lane, pk.own_lanes, pk.partner_lanes], [state.acc], d, state)
+    launch(unpack, m.n_points, [pk.point_lane, pk.own_lanes, pk.partner_lanes, pk.broken_partner],
+           [state.acc, state.broken_count], d, state)

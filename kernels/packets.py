@@ -23,10 +23,13 @@ lower end and of its reverse slot: -1, no bond), as the pair kernel does.
 Forces go to per-packet sums, the partner's half shifted back into its packets; `unpack`
 turns them into the per-point acceleration.
 
-Threads: packets are cut into bands and phases exactly like the pair kernel's points (a packet
-writes only into its own and later packets within the stencil's reach). The counts of broken
-bonds are integers, so they are exact in any order; the forces are sums in a fixed order, the
-same bits on 1 or 16 threads, but not the pair kernel's order: the two agree to round-off.
+Threads: a packet writes only into its own and later packets within the stencil's reach, so the
+packets are cut into chunks of at least that reach, and chunk c adds the partners' halves (and
+their broken bonds) into buffer c % 2: chunks c and c + 2 never write one entry, so all chunks
+run at once, with no phase between them (each barrier between phases cost the two-core CPU
+more than it saved). `unpack` adds the two buffers. The counts of broken bonds are integers,
+exact in any order; the forces are sums in a fixed order, the same bits on 1 or 16 threads,
+but not the pair kernel's order: the two agree to round-off.
 """
 
 
@@ -71,10 +74,11 @@ class PacketPlan:
     reference: wp.array  # (upper offsets, 5): the bond's x0_j - x0_i [m], |x0_j - x0_i| [m], 1 / that [1/m]
     u: wp.array  # vecN, the same shape: displacements, packed each step [m]
     acc_own: wp.array  # vecN, the same shape: forces on the lower ends / density [m/s^2]
-    acc_partner: wp.array  # vecN, the same shape: forces on the upper ends / density [m/s^2]
-    band_size: int  # packets per band
-    n_bands: int
-    phases: list[list[wp.array]]  # [phase][launch] int32 packet numbers (from 0, halo not counted)
+    acc_partner: wp.array  # vecN (6, packets + 2 halo): forces on the upper ends / density, axis + 3 (chunk % 2) [m/s^2]
+    broken_partner: wp.array  # int32 (2, points): bonds broken at the upper end, by chunk % 2
+    band_size: int  # packets per chunk (warp_pd/packet_plan.py: plan_chunks)
+    n_bands: int  # chunks
+    phases: list[list[wp.array]]  # [phase][launch] int32 packet numbers (from 0, halo not counted): one phase
 
     def __post_init__(self):
         # the same memory as (3, packets x LANES) scalars, for the per-point pack and unpack
@@ -136,12 +140,14 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
         band_size: wp.int32,
         acc_own: wp.array2d(dtype=vecn),
         acc_partner: wp.array2d(dtype=vecn),
+        broken_partner: wp.array2d(dtype=wp.int32),
         broken: wp.array(dtype=wp.int32),
         broken_total: wp.array(dtype=wp.int64),
         damage_sum: wp.array(dtype=wp.int64),
     ):
         packet = order[wp.tid()]
         p = packet + halo
+        half = 3 * ((packet / band_size) % 2)  # this chunk's partner buffer
         ua = u[0, p]
         va = u[1, p]
         wa = u[2, p]
@@ -253,9 +259,9 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
                 fya += fy
                 fza += fz
                 # the partner's half, shifted back to its lanes
-                bx = acc_partner[0, lo]
-                by = acc_partner[1, lo]
-                bz = acc_partner[2, lo]
+                bx = acc_partner[half + 0, lo]
+                by = acc_partner[half + 1, lo]
+                bz = acc_partner[half + 2, lo]
                 for l in range(wp.static(LANES)):
                     if wp.static(g - reach_x >= 0 and l + g - reach_x < LANES):
                         bx[wp.static(l + g - reach_x)] -= fx[l]
@@ -265,13 +271,13 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
                         bx[wp.static(l + g - reach_x + LANES)] -= fx[l]
                         by[wp.static(l + g - reach_x + LANES)] -= fy[l]
                         bz[wp.static(l + g - reach_x + LANES)] -= fz[l]
-                acc_partner[0, lo] = bx
-                acc_partner[1, lo] = by
-                acc_partner[2, lo] = bz
+                acc_partner[half + 0, lo] = bx
+                acc_partner[half + 1, lo] = by
+                acc_partner[half + 2, lo] = bz
                 if wp.static(g != reach_x):
-                    bx = acc_partner[0, hi]
-                    by = acc_partner[1, hi]
-                    bz = acc_partner[2, hi]
+                    bx = acc_partner[half + 0, hi]
+                    by = acc_partner[half + 1, hi]
+                    bz = acc_partner[half + 2, hi]
                     for l in range(wp.static(LANES)):
                         if wp.static(g - reach_x > 0 and l + g - reach_x >= LANES):
                             bx[wp.static(l + g - reach_x - LANES)] -= fx[l]
@@ -281,9 +287,9 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
                             bx[wp.static(l + g - reach_x)] -= fx[l]
                             by[wp.static(l + g - reach_x)] -= fy[l]
                             bz[wp.static(l + g - reach_x)] -= fz[l]
-                    acc_partner[0, hi] = bx
-                    acc_partner[1, hi] = by
-                    acc_partner[2, hi] = bz
+                    acc_partner[half + 0, hi] = bx
+                    acc_partner[half + 1, hi] = by
+                    acc_partner[half + 2, hi] = bz
                 if changed > 0:  # a break or a yield (rare): the packet, and both directed slots as the pair kernel
                     mirror[m, p] = new_sp
                     slots = own[m, p]
@@ -294,7 +300,7 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
                             stretch[back[l]] = new_sp[l]
                             if new_sp[l] >= scalar(BROKEN_BELOW):
                                 j = ids[l] + linear[m]
-                                broken[j] = broken[j] + 1
+                                broken_partner[half / 3, j] = broken_partner[half / 3, j] + 1
                                 quanta += damage_quanta(1, bond_count[j])
         acc_own[0, p] = fxa
         acc_own[1, p] = fya
@@ -329,14 +335,20 @@ def pack_kernels(scalar):
 
     @wp.kernel(module="unique", enable_backward=False)
     def unpack(point_lane: wp.array(dtype=wp.int32), own: wp.array2d(dtype=scalar), partner: wp.array2d(dtype=scalar),
-               acc: wp.array(dtype=vec3)):
-        """acc = both halves; the partner sums zeroed for the next step."""
+               broken_partner: wp.array2d(dtype=wp.int32), acc: wp.array(dtype=vec3), broken: wp.array(dtype=wp.int32)):
+        """acc = the own half + both chunk parities' partner halves, broken += both parities'
+        counts; the partner buffers zeroed for the next step."""
         i = wp.tid()
         at = point_lane[i]
-        acc[i] = vec3(own[0, at] + partner[0, at], own[1, at] + partner[1, at], own[2, at] + partner[2, at])
-        partner[0, at] = scalar(0.0)
-        partner[1, at] = scalar(0.0)
-        partner[2, at] = scalar(0.0)
+        a = vec3()
+        for k in range(3):
+            a[k] = own[k, at] + partner[k, at] + partner[k + 3, at]
+            partner[k, at] = scalar(0.0)
+            partner[k + 3, at] = scalar(0.0)
+        acc[i] = a
+        broken[i] = broken[i] + broken_partner[0, i] + broken_partner[1, i]
+        broken_partner[0, i] = 0
+        broken_partner[1, i] = 0
 
     vecn, veci = packet_types(scalar)
 

@@ -10,7 +10,7 @@ from warp_pd.errors import ConfigError
 from warp_pd.kernels.bonds import eval_bond_forces
 from warp_pd.kernels.types import BROKEN_BELOW, HELD_ELASTIC, UNBROKEN
 from warp_pd.model import build_model
-from warp_pd.packet_plan import lattice_cells
+from warp_pd.packet_plan import lattice_cells, plan_packets
 from warp_pd.solver import Solver
 
 from .conftest import make_scenario
@@ -46,12 +46,28 @@ def _evaluate(solver, state, marks=None):
             int(state.broken_total.numpy().sum()), int(state.damage_sum.numpy().sum()))
 
 
+# Long along the slowest index axis (z): rows of one packet along x, twelve chunks of packets,
+# so that chunks of both parities run at once and bonds break across the chunks' edges.
+LONG = {"points": [8, 5, 40]}
+
 # A sheet three points thick (through x, the fastest in the index): two lattice steps share one
 # index step j - i there, (2, 0, 0) and (-1, 1, 0), so the offsets must be told apart by step.
 SHEET = {"points": [3, 4, 21]}
 
 
-@pytest.mark.parametrize("zones, body", [(False, BODY), (True, BODY), (False, SHEET)])
+def _exact_stretches(model, u):
+    """Each slot's stretch in float64 from the float32 state, (max_bonds, n); 0 in unused slots."""
+    partner = model.bond_partner.numpy()
+    used = np.arange(partner.shape[0])[:, None] < model.bond_count.numpy()[None, :]
+    x0, u = model.x0_host.astype(np.float64), u.astype(np.float64)
+    j = np.where(used, partner, 0)
+    xi = x0[j] - x0[None, :]
+    r0 = np.linalg.norm(xi, axis=-1)
+    r = np.linalg.norm(xi + u[j] - u[None, :], axis=-1)
+    return np.where(used, r / np.where(used, r0, 1.0) - 1.0, 0.0)
+
+
+@pytest.mark.parametrize("zones, body", [(False, BODY), (True, BODY), (False, SHEET), (False, LONG)])
 def test_packets_give_the_pair_kernels_forces_breaks_and_yields(zones, body):
     marks = None
     if zones:  # a slab never breaks, another is held elastic (it neither breaks nor yields)
@@ -63,34 +79,81 @@ def test_packets_give_the_pair_kernels_forces_breaks_and_yields(zones, body):
     results = {}
     for evaluation in ("pairs", "packets"):
         with _solver(evaluation, body=body) as solver:
-            results[evaluation] = _evaluate(solver, _rough_state(solver), marks)
+            state = _rough_state(solver)
+            u = state.u.numpy().copy()
+            results[evaluation] = _evaluate(solver, state, marks)
     (a1, s1, b1, t1, d1), (a2, s2, b2, t2, d2) = results["pairs"], results["packets"]
     real = s1 != 0
     assert (s1 >= BROKEN_BELOW).sum() > 0 and ((s1 < BROKEN_BELOW) & real).sum() > 0  # both happened
-    # The same bonds break and yield, to the plastic stretch's round-off: the packets take the
-    # reference vector d dx per offset, the pair kernel x0_j - x0_i (tests/roundoff.py). The
-    # forces also sum the terms in another order: float32 round-off, a few 1e-7 of the largest
-    # (about 100 terms a point).
-    assert np.array_equal(s1 >= BROKEN_BELOW, s2 >= BROKEN_BELOW)
-    assert np.array_equal(b1, b2) and t1 == t2 and d1 == d2
     with _solver("pairs", body=body) as solver:
         model = solver.model
-    intact = s1 < BROKEN_BELOW
+    # The same bonds break and yield, to the plastic stretch's round-off: the packets take the
+    # reference vector d dx per offset, the pair kernel x0_j - x0_i (tests/roundoff.py). A bond
+    # may break in one and not the other only where its stretch is within twice that round-off
+    # of a critical stretch (s0, or sc where compression breaks); the forces are then compared
+    # at the points such a bond does not touch, the counts of broken bonds by what it moves.
+    exact = _exact_stretches(model, u)
+    margin = 2 * stretch_bound(model, exact)
+    near = np.abs(exact - model.s0) <= margin
+    if model.breaks_in_compression:
+        near |= np.abs(exact - model.sc) <= margin
+    broke1, broke2 = s1 >= BROKEN_BELOW, s2 >= BROKEN_BELOW
+    flipped = broke1 != broke2
+    assert not (flipped & ~near).any()
+    moved = (broke2.astype(int) - broke1).sum(axis=0)  # per point: slots broken in one, not the other
+    assert np.array_equal(b2 - b1, moved) and t2 - t1 == moved.sum()
+    if not flipped.any():
+        assert d1 == d2
+    touched = np.zeros(model.n_points, bool)
+    touched[np.nonzero(flipped)[1]] = True
+    touched[model.bond_partner.numpy()[flipped]] = True
+    intact = ~broke1 & ~broke2
     s = np.where(s1[intact] != 0, np.abs(s1[intact]) + model.s_yield, model.s_yield)  # |s| where it yields
     assert (np.abs(s2[intact] - s1[intact]) <= stretch_bound(model, s)).all()
-    assert (np.abs(a2 - a1).max(axis=1) <= force_bound(model) + 2e-6 * np.abs(a1).max()).all()
+    # The forces also sum the terms in another order: float32 round-off, a few 1e-7 of the
+    # largest (about 100 terms a point).
+    bound = force_bound(model) + 2e-6 * np.abs(a1).max()
+    assert (np.abs(a2 - a1).max(axis=1) <= bound)[~touched].all() and touched.mean() < 0.01
 
 
-def test_packets_give_the_same_bits_on_one_and_two_threads():
+@pytest.mark.parametrize("body", [BODY, LONG])
+def test_packets_give_the_same_bits_on_one_two_and_three_threads(body):
     runs = []
-    for threads in (1, 2):
-        with _solver("packets", threads) as solver:
+    for threads in (1, 2, 3):
+        with _solver("packets", threads, body=body) as solver:
             state = _rough_state(solver)
             for _ in range(5):
                 solver.step(state, 1e-5)
             runs.append((state.u.numpy(), state.plastic_stretch.numpy(), state.broken_count.numpy()))
-    for a, b in zip(*runs):
-        assert np.array_equal(a, b)
+    assert runs[0][2].sum() > 0  # bonds broke
+    for other in runs[1:]:
+        for a, b in zip(runs[0], other):
+            assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("body", [BODY, LONG, SHEET, {"points": [22, 22, 22]}])
+def test_chunks_of_one_parity_never_write_one_entry(body):
+    """A packet p writes partner halves into p .. p + max(delta) + 1 (kernels/packets.py): chunk c
+    into [c B, (c + 1) B + max(delta)], which misses chunk c + 2's [(c + 2) B, ...) iff the chunk
+    size B > max(delta). The chunks cover every real packet once, each launch walks a run of
+    whole chunks in order, and the layout is the same on any number of threads."""
+    with _solver("packets", body=body) as solver:
+        model = solver.model
+    layouts = set()
+    for threads in (1, 2, 3, 4):
+        pk = plan_packets(model, threads)
+        real = pk.u.shape[1] - 2 * pk.halo
+        assert pk.band_size > int(pk.delta.numpy().max()) or pk.n_bands == 1
+        assert pk.n_bands * pk.band_size >= real > (pk.n_bands - 1) * pk.band_size
+        assert len(pk.phases) == 1 and len(pk.phases[0]) == min(threads, pk.n_bands)
+        walked = np.concatenate([order.numpy() for order in pk.phases[0]])
+        assert np.array_equal(walked, np.arange(real))
+        for order in pk.phases[0]:
+            assert order.numpy()[0] % pk.band_size == 0  # starts a chunk
+        layouts.add((pk.band_size, pk.n_bands))
+    assert len(layouts) == 1
+    if body is LONG:
+        assert pk.n_bands >= 4
 
 
 def test_packets_follow_a_state_assigned_after_a_step():

@@ -10,7 +10,7 @@ import warp as wp
 
 from .errors import ConfigError
 from .kernels.packets import LANES, PacketPlan, packet_types
-from .launch_plan import plan_pairs, reverse_slots
+from .launch_plan import BANDS_PER_PHASE_STEP, MAX_BANDS, reverse_slots
 
 FIELD = "numerics.bond_evaluation"
 
@@ -54,6 +54,29 @@ def refusal(model, cells: np.ndarray | None) -> str | None:
     if model.n_bonds == 0 or cells is None:
         return "'packets' needs a body with bonds that fills a lattice box in index order"
     return None
+
+
+def plan_chunks(packets: int, reach: int, threads: int, device) -> tuple[int, int, list[list[wp.array]]]:
+    """(chunk size, chunks, [one phase of launches]) for `packets` real packets whose writes reach
+    `reach` packets past their own. Chunk c adds its partners' halves into buffer c % 2; with
+    chunks of at least `reach` packets, chunks c and c + 2 write disjoint entries of one buffer,
+    so every chunk runs at once, each buffer entry summed by one chunk in packet order: the same
+    bits on any number of threads. The chunks come in multiples of BANDS_PER_PHASE_STEP where
+    the body allows (2 or 4 threads share them evenly; the layout may not depend on threads)."""
+    chunks = min(packets // max(reach, 1), MAX_BANDS)
+    if chunks >= BANDS_PER_PHASE_STEP:
+        chunks -= chunks % BANDS_PER_PHASE_STEP
+    chunks = max(chunks, 1)
+    size = -(-packets // chunks)
+    chunks = -(-packets // size)
+    use = max(1, min(threads, chunks))
+    launches = []
+    for t in range(use):  # each thread walks its run of chunks in order
+        first, last = t * chunks // use, (t + 1) * chunks // use
+        order = np.arange(first * size, min(packets, last * size), dtype=np.int32)
+        if order.size:
+            launches.append(wp.array(order, dtype=wp.int32, device=device))
+    return size, chunks, [launches]
 
 
 def plan_packets(model, threads: int, required: bool = True) -> PacketPlan | None:
@@ -113,7 +136,8 @@ def plan_packets(model, threads: int, required: bool = True) -> PacketPlan | Non
     def arr(a, dtype):
         return wp.array(a, dtype=dtype, device=model.device)
 
-    bands = plan_pairs(None, np.zeros(real, np.int32), threads, model.device, int(delta.max(initial=0)) + 1)
+    # a packet p writes partner halves into packets p .. p + max(delta) + 1 (the spill of dx > 0)
+    band_size, n_bands, phases = plan_chunks(real, int(delta.max(initial=0)) + 1, threads, model.device)
     return PacketPlan(reach_x=reach_x, halo=halo, group=arr(group, wp.int32),
                       delta=arr(delta.astype(np.int32), wp.int32), linear=arr(linear.astype(np.int32), wp.int32),
                       own=arr(own, veci), rev=arr(rev, veci), point_id=arr(ids, veci),
@@ -121,5 +145,6 @@ def plan_packets(model, threads: int, required: bool = True) -> PacketPlan | Non
                       reference=wp.array(reference, dtype=scalar, device=model.device),
                       u=wp.zeros((3, total), dtype=vecn, device=model.device),
                       acc_own=wp.zeros((3, total), dtype=vecn, device=model.device),
-                      acc_partner=wp.zeros((3, total), dtype=vecn, device=model.device),
-                      band_size=bands.band_size, n_bands=bands.n_bands, phases=bands.phases)
+                      acc_partner=wp.zeros((6, total), dtype=vecn, device=model.device),
+                      broken_partner=wp.zeros((2, n), dtype=wp.int32, device=model.device),
+                      band_size=band_size, n_bands=n_bands, phases=phases)
