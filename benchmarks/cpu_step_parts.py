@@ -62,7 +62,7 @@ for threads in args.threads or [2]:
         t0 = time.perf_counter()
         stepper.run(args.steps)
         wall = time.perf_counter() - t0
-        phases = len(solver.plan.packet_plan.phases) if solver.plan.packet_plan is not None else None
+        phases = 1 if solver.plan.packet_plan is not None else len(solver.plan.pair_plan.phases)
     print(f"{model.n_points:,} points, {threads} threads ({solver.plan.evaluation}, {phases} phases): "
           f"{wall / args.steps * 1e3:.3f} ms/step")
     for label, s in sorted(spent.items(), key=lambda kv: -kv[1]):

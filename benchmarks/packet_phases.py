@@ -1,6 +1,6 @@
-"""The packet kernel's band launches in one step of the bench's block (CPU): each launch alone
-(one after another), then each phase's launches together on the plan's threads as the step
-runs them, to see what the second thread gains.
+"""The packet kernel's launches in one step of the bench's block (CPU), one a thread (the packets
+have one phase): each launch alone (one after another), then all together on the plan's threads
+as the step runs them, to see what the second thread gains.
 
     python benchmarks/packet_phases.py --size 10000 --threads 2 --rounds 20
 """
@@ -34,7 +34,7 @@ with Solver(model, config.numerics) as solver:
     _precompress(model, state)
     for _ in range(50):
         solver.step(state, config.time.dt_s)
-    phases = solver.plan.packet_plan.phases
+    phases = [solver.plan.packet_plan.launches]  # one phase: every chunk at once
     shipped = bonds.launch_together
     alone, together = [], []
 

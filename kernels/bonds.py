@@ -315,8 +315,8 @@ def eval_pair_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan) -
 
 def eval_packet_forces(model, state, plan) -> None:
     """acc <- the bond forces over density, through the packets: the stretch's copy gathered where
-    the state's is new or was written (State.bond_state_changed), pack u, the bands of each
-    phase on the CPU threads at once (the packets have one phase: kernels/packets.py), unpack."""
+    the state's is new or was written (State.bond_state_changed), pack u, every chunk on the CPU
+    threads at once (kernels/packets.py), unpack."""
     m, pk = model, plan.packet_plan
     pack, unpack, _ = pack_kernels(m.scalar)
     d = m.device
@@ -329,10 +329,9 @@ def eval_packet_forces(model, state, plan) -> None:
               m.s_yield, pk.halo]
     outputs = [pk.acc_own, pk.acc_partner, pk.broken_partner, state.broken_count, state.broken_total, state.damage_sum]
 
-    def launch_band(order):
-        launch(kernel, order.shape[0], inputs + [order, pk.band_size], outputs, d, state)
+    def launch_chunks(order):
+        launch(kernel, order.shape[0], inputs + [order, pk.chunk_size], outputs, d, state)
 
-    for launches in pk.phases:
-        launch_together(plan.pool, launch_band, launches)
+    launch_together(plan.pool, launch_chunks, pk.launches)
     launch(unpack, m.n_points, [pk.point_lane, pk.own_lanes, pk.partner_lanes, pk.broken_partner],
            [state.acc, state.broken_count], d, state)

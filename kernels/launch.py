@@ -38,7 +38,7 @@ class LaunchPlan:
     def partitions(self) -> int:
         """Slots of the broken-bond counters: one per band or range of points."""
         if self.packet_plan is not None:
-            return self.packet_plan.n_bands
+            return self.packet_plan.n_chunks
         return self.pair_plan.n_bands if self.pair_plan is not None else len(self.partition_bounds) - 1
 
     def close(self) -> None:

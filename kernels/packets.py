@@ -60,7 +60,7 @@ def packet_types(scalar):
 
 @dataclass
 class PacketPlan:
-    """The packet layout of a lattice box and the bands its launches walk."""
+    """The packet layout of a lattice box and the chunks its launches walk."""
 
     reach_x: int  # largest |dx| of the stencil [lattice steps]
     halo: int  # packets before the first real one (and after the last), never evaluated
@@ -76,9 +76,9 @@ class PacketPlan:
     acc_own: wp.array  # vecN, the same shape: forces on the lower ends / density [m/s^2]
     acc_partner: wp.array  # vecN (6, packets + 2 halo): forces on the upper ends / density, axis + 3 (chunk % 2) [m/s^2]
     broken_partner: wp.array  # int32 (2, points): bonds broken at the upper end, by chunk % 2
-    band_size: int  # packets per chunk (warp_pd/packet_plan.py: plan_chunks)
-    n_bands: int  # chunks
-    phases: list[list[wp.array]]  # [phase][launch] int32 packet numbers (from 0, halo not counted): one phase
+    chunk_size: int  # packets per chunk (warp_pd/packet_plan.py: plan_chunks)
+    n_chunks: int
+    launches: list[wp.array]  # per thread, its run of whole chunks: int32 packet numbers (from 0, halo not counted)
 
     def __post_init__(self):
         # the same memory as (3, packets x LANES) scalars, for the per-point pack and unpack
@@ -137,7 +137,7 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
         s_yield: scalar,
         halo: wp.int32,
         order: wp.array(dtype=wp.int32),
-        band_size: wp.int32,
+        chunk_size: wp.int32,
         acc_own: wp.array2d(dtype=vecn),
         acc_partner: wp.array2d(dtype=vecn),
         broken_partner: wp.array2d(dtype=wp.int32),
@@ -147,7 +147,9 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
     ):
         packet = order[wp.tid()]
         p = packet + halo
-        half = 3 * ((packet / band_size) % 2)  # this chunk's partner buffer
+        chunk = packet / chunk_size
+        parity = chunk % 2  # this chunk's partner buffers
+        half = 3 * parity
         ua = u[0, p]
         va = u[1, p]
         wa = u[2, p]
@@ -300,7 +302,7 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
                             stretch[back[l]] = new_sp[l]
                             if new_sp[l] >= scalar(BROKEN_BELOW):
                                 j = ids[l] + linear[m]
-                                broken_partner[half / 3, j] = broken_partner[half / 3, j] + 1
+                                broken_partner[parity, j] = broken_partner[parity, j] + 1
                                 quanta += damage_quanta(1, bond_count[j])
         acc_own[0, p] = fxa
         acc_own[1, p] = fya
@@ -313,9 +315,8 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
                 quanta += damage_quanta(newly[l], bond_count[i])
                 total += newly[l]
         if total > 0:
-            band = packet / band_size
-            broken_total[band] = broken_total[band] + wp.int64(2 * total)  # directed bonds, as on CUDA
-            damage_sum[band] = damage_sum[band] + quanta
+            broken_total[chunk] = broken_total[chunk] + wp.int64(2 * total)  # directed bonds, as on CUDA
+            damage_sum[chunk] = damage_sum[chunk] + quanta
 
     return packet_forces
 

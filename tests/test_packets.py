@@ -143,17 +143,17 @@ def test_chunks_of_one_parity_never_write_one_entry(body):
     for threads in (1, 2, 3, 4):
         pk = plan_packets(model, threads)
         real = pk.u.shape[1] - 2 * pk.halo
-        assert pk.band_size > int(pk.delta.numpy().max()) or pk.n_bands == 1
-        assert pk.n_bands * pk.band_size >= real > (pk.n_bands - 1) * pk.band_size
-        assert len(pk.phases) == 1 and len(pk.phases[0]) == min(threads, pk.n_bands)
-        walked = np.concatenate([order.numpy() for order in pk.phases[0]])
+        assert pk.chunk_size > int(pk.delta.numpy().max()) or pk.n_chunks == 1
+        assert pk.n_chunks * pk.chunk_size >= real > (pk.n_chunks - 1) * pk.chunk_size
+        assert len(pk.launches) == min(threads, pk.n_chunks)
+        walked = np.concatenate([order.numpy() for order in pk.launches])
         assert np.array_equal(walked, np.arange(real))
-        for order in pk.phases[0]:
-            assert order.numpy()[0] % pk.band_size == 0  # starts a chunk
-        layouts.add((pk.band_size, pk.n_bands))
+        for order in pk.launches:
+            assert order.numpy()[0] % pk.chunk_size == 0  # starts a chunk
+        layouts.add((pk.chunk_size, pk.n_chunks))
     assert len(layouts) == 1
     if body is LONG:
-        assert pk.n_bands >= 4
+        assert pk.n_chunks >= 4
 
 
 def test_packets_follow_a_state_assigned_after_a_step():

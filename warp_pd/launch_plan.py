@@ -19,8 +19,8 @@ from .kernels.pairs import PairPlan
 # Bands of points at most: enough for the cores of one machine, few enough that each band
 # keeps its launch's overhead small against its work.
 MAX_BANDS = 64
-# Bands per phase come in multiples of this where the body allows, so that 2 or 4 threads
-# share every phase evenly (the band layout itself may not depend on the thread count).
+# Bands per phase (and the packets' chunks) come in multiples of this where the body allows, so
+# that 2 or 4 threads share them evenly (the layout itself may not depend on the thread count).
 BANDS_PER_PHASE_STEP = 4
 
 
@@ -140,7 +140,7 @@ def plan_launches(model, numerics: Numerics) -> LaunchPlan:
         from .packet_plan import plan_packets  # which builds on this module's band planner
         packets = plan_packets(m, threads, required=mode == "packets")
     if packets is not None:
-        pool = ThreadPoolExecutor(max_workers=threads) if threads > 1 and packets.n_bands > 1 else None
+        pool = ThreadPoolExecutor(max_workers=threads) if threads > 1 and packets.n_chunks > 1 else None
         return LaunchPlan(partition_bounds=[0, m.n_points], pair_plan=None, packet_plan=packets, pool=pool,
                           cpu_threads=threads if pool is not None else 1, **common)
     if evaluates_pairs(numerics, lanes, device):

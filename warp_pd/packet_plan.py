@@ -1,5 +1,5 @@
 """The packet layout of the CPU's SIMD bond forces (kernels/packets.py), built on the host from
-the model's bond list: which bodies it takes, its tables, its bands."""
+the model's bond list: which bodies it takes, its tables, its chunks."""
 
 from __future__ import annotations
 
@@ -56,8 +56,8 @@ def refusal(model, cells: np.ndarray | None) -> str | None:
     return None
 
 
-def plan_chunks(packets: int, reach: int, threads: int, device) -> tuple[int, int, list[list[wp.array]]]:
-    """(chunk size, chunks, [one phase of launches]) for `packets` real packets whose writes reach
+def plan_chunks(packets: int, reach: int, threads: int, device) -> tuple[int, int, list[wp.array]]:
+    """(chunk size, chunks, a launch per thread) for `packets` real packets whose writes reach
     `reach` packets past their own. Chunk c adds its partners' halves into buffer c % 2; with
     chunks of at least `reach` packets, chunks c and c + 2 write disjoint entries of one buffer,
     so every chunk runs at once, each buffer entry summed by one chunk in packet order: the same
@@ -76,11 +76,11 @@ def plan_chunks(packets: int, reach: int, threads: int, device) -> tuple[int, in
         order = np.arange(first * size, min(packets, last * size), dtype=np.int32)
         if order.size:
             launches.append(wp.array(order, dtype=wp.int32, device=device))
-    return size, chunks, [launches]
+    return size, chunks, launches
 
 
 def plan_packets(model, threads: int, required: bool = True) -> PacketPlan | None:
-    """Tables and bands of `model` (a CPU warp_pd.model.Model on a full lattice box). Where the
+    """Tables and chunks of `model` (a CPU warp_pd.model.Model on a full lattice box). Where the
     packets cannot carry it: ConfigError if `required`, else None ('auto' takes pairs)."""
     cells = lattice_cells(model.x0_host, model.dx_m) if model.broken_in_stretch else None
     why = refusal(model, cells)
@@ -101,7 +101,7 @@ def plan_packets(model, threads: int, required: bool = True) -> PacketPlan | Non
     j = partner[i, k].astype(np.int64)
     kr = reverse_slots(partner, counts)[i, k]
     # Each bond from its end earlier in the packets' order: a packet writes only into itself and
-    # later packets, which the bands rely on.
+    # later packets, which the chunks rely on.
     upper = position[j] > position[i]
     i, k, j, kr = i[upper], k[upper], j[upper], kr[upper]
     d = c[j] - c[i]
@@ -137,7 +137,7 @@ def plan_packets(model, threads: int, required: bool = True) -> PacketPlan | Non
         return wp.array(a, dtype=dtype, device=model.device)
 
     # a packet p writes partner halves into packets p .. p + max(delta) + 1 (the spill of dx > 0)
-    band_size, n_bands, phases = plan_chunks(real, int(delta.max(initial=0)) + 1, threads, model.device)
+    chunk_size, n_chunks, launches = plan_chunks(real, int(delta.max(initial=0)) + 1, threads, model.device)
     return PacketPlan(reach_x=reach_x, halo=halo, group=arr(group, wp.int32),
                       delta=arr(delta.astype(np.int32), wp.int32), linear=arr(linear.astype(np.int32), wp.int32),
                       own=arr(own, veci), rev=arr(rev, veci), point_id=arr(ids, veci),
@@ -147,4 +147,4 @@ def plan_packets(model, threads: int, required: bool = True) -> PacketPlan | Non
                       acc_own=wp.zeros((3, total), dtype=vecn, device=model.device),
                       acc_partner=wp.zeros((6, total), dtype=vecn, device=model.device),
                       broken_partner=wp.zeros((2, n), dtype=wp.int32, device=model.device),
-                      band_size=band_size, n_bands=n_bands, phases=phases)
+                      chunk_size=chunk_size, n_chunks=n_chunks, launches=launches)
