@@ -166,19 +166,21 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                 if live[q] != 0:
                     j = partners[q]
                     b = slots[q]
-                    xi = x_j[q]
-                    r0 = r0_table[q]
-                    if wp.static(not references):
-                        xi = x_j[q] - xi_i
-                        r0 = wp.length(xi)
                     eta = u_j[q] - u_i
-                    y = xi + eta
-                    r = wp.length(y)
-                    s = (r - r0) / r0
                     if wp.static(references):
+                        xi = x_j[q]
+                        r0 = r0_table[q]
+                        y = xi + eta
+                        r = wp.length(y)
                         # the table's r0 need not be |xi| as rounded here: (r^2 - r0^2) / (r0 (r + r0)),
                         # r^2 - r0^2 = eta . (xi + y), is exactly 0 at rest (and has no cancellation)
                         s = wp.dot(eta, xi + y) / (r0 * (r + r0))
+                    else:
+                        xi = x_j[q] - xi_i
+                        r0 = wp.length(xi)
+                        y = xi + eta
+                        r = wp.length(y)
+                        s = (r - r0) / r0
                     broke = False
                     elastic = s
                     if pushes_only[q] != 0:
