@@ -17,8 +17,10 @@ def reference_eps(model) -> float:
 
 def stretch_bound(model, s):
     """|ds| between the two: s = |y| / |xi| - 1 moves by eps |s| through xi (r and r0 share it,
-    x 2 for the direction of y); r - r0 is exact (Sterbenz), and the roundings of r, r0 and the
-    quotient add u (1 + |s|) each (u the unit round-off; 4 u taken)."""
+    x 2 for the direction of y). From positions, s = (r - r0) / r0: r - r0 is exact (Sterbenz),
+    and the roundings of r, r0 and the quotient add u (1 + |s|) each; from a table, s = eta .
+    (xi + y) / (r0 (r + r0)): the dot product's and the quotient's roundings add a few u |s|,
+    and r's u (1 + |s|) (u the unit round-off; 4 u taken for either)."""
     s = np.abs(s)
     return 2 * reference_eps(model) * s + 4 * unit_roundoff(model) * (1 + s)
 
