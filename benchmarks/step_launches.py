@@ -76,7 +76,9 @@ launches.RecordedLaunches.launch = recorded
 cfg = cases["block 1e4"]
 print("\n| part of the block 1e4 step | time |\n|---|---|")
 for threads in (1, 2):
-    c = dataclasses.replace(cfg, numerics=dataclasses.replace(cfg.numerics, cpu_threads=threads))
+    # the pair kernel by name: 'auto' takes the packets, whose launches this table does not time
+    c = dataclasses.replace(cfg, numerics=dataclasses.replace(cfg.numerics, cpu_threads=threads,
+                                                              bond_evaluation="pairs"))
     m = models["block 1e4"]
     with Solver(m, c.numerics) as solver:
         state = solver.new_state()
