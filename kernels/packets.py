@@ -8,9 +8,11 @@ has its partner across the same offset (dx, dy, dz) in the same relative place: 
 row (b + dy, c + dz), shifted by dx lanes and spilling into the packet beside it. So the
 displacements are kept as packets (per axis, eight values of consecutive x in one vector; rows
 padded to whole packets, ghost lanes have no bonds), and each offset is evaluated for eight
-bonds at once with the lane shift fixed at compile time. The eight bonds of an offset share one
-reference vector d dx, so it and its length come from a table per offset (computed in float64,
-rounded once), not from positions: one square root a lane, and the stretch as (r^2 - r0^2) /
+bonds at once: the partners' eight lanes are one unaligned vector load (and their halves one
+unaligned add) through a view of the packets shifted by dx lanes (shifted_of), where a blend of
+two packets, lane by lane, cost 1.2x the time. The eight bonds of an offset share one reference
+vector d dx, so it and its length come from a table per offset (computed in float64, rounded
+once), not from positions: one square root a lane, and the stretch as (r^2 - r0^2) /
 (r0 (r + r0)), which is exactly 0 at rest and has no cancellation. Against the pair kernel's
 (r - r0) / r0 from x0_j - x0_i (two rounded positions) that moves s by round-off.
 
@@ -84,6 +86,8 @@ class PacketPlan:
         # the same memory as (3, packets x LANES) scalars, for the per-point pack and unpack
         self.u_lanes, self.own_lanes, self.partner_lanes = (lanes_of(a) for a in (self.u, self.acc_own,
                                                                                   self.acc_partner))
+        # and as the partners' packets, each lane shift dx one view, for the kernel
+        self.u_shifted, self.partner_shifted = (shifted_of(a, self.reach_x) for a in (self.u, self.acc_partner))
 
 
 @dataclass
@@ -108,6 +112,16 @@ def lanes_of(packets: wp.array) -> wp.array:
                     device=packets.device, copy=False)
 
 
+def shifted_of(packets: wp.array, reach_x: int) -> wp.array:
+    """A (rows, packets) array of LANES-vectors as (2 reach_x + 1, rows, packets) vectors: entry
+    (g, row, q) is the LANES lanes from lane g - reach_x of packet q on, spilling into the packet
+    before or after, the same memory (an unaligned load where a blend of two packets would be;
+    the halo keeps it inside the array)."""
+    lane = wp.types.type_size_in_bytes(packets.dtype._wp_scalar_type_)
+    return wp.array(ptr=packets.ptr - reach_x * lane, dtype=packets.dtype, shape=(2 * reach_x + 1, *packets.shape),
+                    strides=(lane, *packets.strides), device=packets.device, copy=False)
+
+
 @functools.cache
 def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, protected_points: bool, reach_x: int):
     """The MP + damage law (broken bonds marked in the plastic stretch) on packets."""
@@ -118,6 +132,7 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
     def packet_forces(
         reference: wp.array2d(dtype=scalar),
         u: wp.array2d(dtype=vecn),
+        u_shifted: wp.array3d(dtype=vecn),
         group: wp.array(dtype=wp.int32),
         delta: wp.array(dtype=wp.int32),
         linear: wp.array(dtype=wp.int32),
@@ -139,7 +154,7 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
         order: wp.array(dtype=wp.int32),
         chunk_size: wp.int32,
         acc_own: wp.array2d(dtype=vecn),
-        acc_partner: wp.array2d(dtype=vecn),
+        partner_shifted: wp.array3d(dtype=vecn),
         broken_partner: wp.array2d(dtype=wp.int32),
         broken: wp.array(dtype=wp.int32),
         broken_total: wp.array(dtype=wp.int64),
@@ -167,41 +182,12 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
                     intact += wp.where(sp[l] < scalar(BROKEN_BELOW), 1, 0)
                 if intact == 0:
                     continue  # no intact bond in the packet
-                # The partner of lane l is lane l + dx of packet q (dx = g - reach_x), spilling
-                # into the packet after (dx > 0) or before (dx < 0).
+                # The partner of lane l is lane l + dx of packet q (dx = g - reach_x), spilling into
+                # the packet after (dx > 0) or before (dx < 0): one unaligned load of the shifted view.
                 q = p + delta[m]
-                lo = q
-                hi = q
-                if wp.static(g - reach_x > 0):
-                    hi = q + 1
-                if wp.static(g - reach_x < 0):
-                    lo = q - 1
-                ub = vecn()
-                vb = vecn()
-                wb = vecn()
-                u_lo = u[0, lo]
-                v_lo = u[1, lo]
-                w_lo = u[2, lo]
-                u_q = u[0, q]
-                v_q = u[1, q]
-                w_q = u[2, q]
-                u_hi = u[0, hi]
-                v_hi = u[1, hi]
-                w_hi = u[2, hi]
-                for l in range(wp.static(LANES)):
-                    # lane l + dx of q; below 0 from packet `lo` (dx < 0), from LANES up from `hi`
-                    if wp.static(l + g - reach_x >= LANES):
-                        ub[l] = u_hi[wp.static(l + g - reach_x - LANES)]
-                        vb[l] = v_hi[wp.static(l + g - reach_x - LANES)]
-                        wb[l] = w_hi[wp.static(l + g - reach_x - LANES)]
-                    elif wp.static(l + g - reach_x < 0):
-                        ub[l] = u_lo[wp.static(l + g - reach_x + LANES)]
-                        vb[l] = v_lo[wp.static(l + g - reach_x + LANES)]
-                        wb[l] = w_lo[wp.static(l + g - reach_x + LANES)]
-                    else:
-                        ub[l] = u_q[wp.static(l + g - reach_x)]
-                        vb[l] = v_q[wp.static(l + g - reach_x)]
-                        wb[l] = w_q[wp.static(l + g - reach_x)]
+                ub = u_shifted[g, 0, q]
+                vb = u_shifted[g, 1, q]
+                wb = u_shifted[g, 2, q]
                 ex = reference[m, 0]
                 ey = reference[m, 1]
                 ez = reference[m, 2]
@@ -260,38 +246,10 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
                 fxa += fx
                 fya += fy
                 fza += fz
-                # the partner's half, shifted back to its lanes
-                bx = acc_partner[half + 0, lo]
-                by = acc_partner[half + 1, lo]
-                bz = acc_partner[half + 2, lo]
-                for l in range(wp.static(LANES)):
-                    if wp.static(g - reach_x >= 0 and l + g - reach_x < LANES):
-                        bx[wp.static(l + g - reach_x)] -= fx[l]
-                        by[wp.static(l + g - reach_x)] -= fy[l]
-                        bz[wp.static(l + g - reach_x)] -= fz[l]
-                    if wp.static(g - reach_x < 0 and l + g - reach_x < 0):
-                        bx[wp.static(l + g - reach_x + LANES)] -= fx[l]
-                        by[wp.static(l + g - reach_x + LANES)] -= fy[l]
-                        bz[wp.static(l + g - reach_x + LANES)] -= fz[l]
-                acc_partner[half + 0, lo] = bx
-                acc_partner[half + 1, lo] = by
-                acc_partner[half + 2, lo] = bz
-                if wp.static(g != reach_x):
-                    bx = acc_partner[half + 0, hi]
-                    by = acc_partner[half + 1, hi]
-                    bz = acc_partner[half + 2, hi]
-                    for l in range(wp.static(LANES)):
-                        if wp.static(g - reach_x > 0 and l + g - reach_x >= LANES):
-                            bx[wp.static(l + g - reach_x - LANES)] -= fx[l]
-                            by[wp.static(l + g - reach_x - LANES)] -= fy[l]
-                            bz[wp.static(l + g - reach_x - LANES)] -= fz[l]
-                        if wp.static(g - reach_x < 0 and l + g - reach_x >= 0):
-                            bx[wp.static(l + g - reach_x)] -= fx[l]
-                            by[wp.static(l + g - reach_x)] -= fy[l]
-                            bz[wp.static(l + g - reach_x)] -= fz[l]
-                    acc_partner[half + 0, hi] = bx
-                    acc_partner[half + 1, hi] = by
-                    acc_partner[half + 2, hi] = bz
+                # the partner's half, into its lanes l + dx of packet q (the same view)
+                partner_shifted[g, half + 0, q] = partner_shifted[g, half + 0, q] - fx
+                partner_shifted[g, half + 1, q] = partner_shifted[g, half + 1, q] - fy
+                partner_shifted[g, half + 2, q] = partner_shifted[g, half + 2, q] - fz
                 if changed > 0:  # a break or a yield (rare): the packet, and both directed slots as the pair kernel
                     mirror[m, p] = new_sp
                     slots = own[m, p]

@@ -156,6 +156,22 @@ def test_chunks_of_one_parity_never_write_one_entry(body):
         assert pk.n_chunks >= 4
 
 
+def test_shifted_views_are_the_partners_lanes():
+    """Entry (g, row, q) of kernels/packets.py: shifted_of is lane l + dx of packet q, dx = g - reach,
+    for l = 0..7: the lanes from flat lane 8 q + dx on, in the packet before (dx < 0) or after."""
+    with _solver("packets", body=LONG) as solver:
+        pk = plan_packets(solver.model, 1)
+    reach = pk.reach_x
+    flat = np.arange(pk.partner_lanes.size, dtype=np.float32).reshape(pk.partner_lanes.shape)
+    pk.partner_lanes.assign(flat)
+    view = pk.partner_shifted.numpy()  # (2 reach + 1, 6, packets, 8), the same memory
+    q = np.arange(1, pk.acc_partner.shape[1] - 1)  # a packet with neighbours on both sides
+    for g in range(2 * reach + 1):
+        lanes = 8 * q[:, None] + (g - reach) + np.arange(8)[None, :]
+        assert np.array_equal(view[g][:, q], flat[:, lanes])
+    pk.partner_lanes.zero_()
+
+
 def test_packets_follow_a_state_assigned_after_a_step():
     """The kernel's copy of the stretch (kernels/packets.py: PacketStretch) is gathered again
     after State.assign: a state that had stepped intact, then took a broken one's values,
