@@ -61,7 +61,7 @@ with Solver(model, config.numerics, config.output.series_every_steps) as solver:
                       for a in (state.plastic_stretch, state.packet_stretch.array))
     print(f"  the plastic stretch: {per_slot:.1f} MiB per slot, {copy:.1f} MiB the packets' copy")
     # Lanes the packet kernel evaluates: every lane of an offset's packet with one intact bond.
-    live = state.packet_stretch.array.numpy() < BROKEN_BELOW  # (offsets, packets, lanes); no bond reads broken
+    live = state.packet_stretch.array.numpy() < BROKEN_BELOW  # (packets, offsets, lanes); no bond reads broken
     evaluated = live.any(axis=-1)
     print(f"  offset packets: {evaluated.mean():.1%} evaluated (one intact lane or more); of their lanes "
           f"{live[evaluated].mean():.1%} intact bonds, {int(live.sum()):,} intact bonds in all")

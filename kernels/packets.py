@@ -18,7 +18,7 @@ once), not from positions: one square root a lane, and the stretch as (r^2 - r0^
 
 The bond state stays where every other kernel, the checkpoints and the outputs read it: the
 per-slot plastic stretch. The kernel reads a copy of it in its own layout, eight stretches a
-vector per offset and packet (PacketStretch, gathered from the slots once and again after the
+vector per packet and offset (PacketStretch, gathered from the slots once and again after the
 state is assigned), and writes a bond that breaks or yields into both, the copy and the two
 directed slots (tables give, per offset and lane, the flat index of the slot at the bond's
 lower end and of its reverse slot: -1, no bond), as the pair kernel does.
@@ -92,16 +92,17 @@ class PacketPlan:
 
 @dataclass
 class PacketStretch:
-    """A state's plastic stretch in the packet kernel's layout, (upper offsets, packets + 2 halo)
+    """A state's plastic stretch in the packet kernel's layout, (packets + 2 halo, upper offsets)
     vectors, beside the per-slot one that stays the state: the kernel reads this (vector loads,
-    not eight gathers: 1.4x faster on the bench's 1e4 block) and writes a change into both.
+    not eight gathers: 1.4x faster on the bench's 1e4 block; a packet's offsets side by side, one
+    stream of loads, not one per offset) and writes a change into both.
     `synced` is False until gathered from the slots, and again after anything else wrote them
     (warp_pd.state.State.bond_state_changed)."""
 
     plan: PacketPlan
     source: wp.array  # the per-slot plastic stretch it mirrors, (max_bonds, n)
     flat: wp.array  # the same memory as one run (entry k slot_stride + i point_stride), as the kernel indexes it
-    array: wp.array  # vecN (upper offsets, packets + 2 halo)
+    array: wp.array  # vecN (packets + 2 halo, upper offsets)
     synced: bool = False
 
 
@@ -142,7 +143,7 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
         bond_count: wp.array(dtype=wp.int32),
         unbreakable: wp.array(dtype=wp.uint8),
         stretch: wp.array(dtype=scalar),  # the plastic stretch, flat
-        mirror: wp.array2d(dtype=vecn),  # the same per offset and packet (PacketStretch)
+        mirror: wp.array2d(dtype=vecn),  # the same per packet and offset (PacketStretch)
         c0: scalar,
         inv_delta2: scalar,
         volume: scalar,
@@ -176,7 +177,7 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
         quanta = wp.int64(0)
         for g in range(wp.static(groups)):
             for m in range(group[g], group[g + 1]):
-                sp = mirror[m, p]  # a lane without a bond reads as broken
+                sp = mirror[p, m]  # a lane without a bond reads as broken
                 intact = int(0)  # a count of selects: one vector compare and a mask, where a min is eight
                 for l in range(wp.static(LANES)):
                     intact += wp.where(sp[l] < scalar(BROKEN_BELOW), 1, 0)
@@ -251,7 +252,7 @@ def packet_force_kernel(scalar, parabolic: bool, breaks_in_compression: bool, pr
                 partner_shifted[g, half + 1, q] = partner_shifted[g, half + 1, q] - fy
                 partner_shifted[g, half + 2, q] = partner_shifted[g, half + 2, q] - fz
                 if changed > 0:  # a break or a yield (rare): the packet, and both directed slots as the pair kernel
-                    mirror[m, p] = new_sp
+                    mirror[p, m] = new_sp
                     slots = own[m, p]
                     back = rev[m, p]
                     for l in range(wp.static(LANES)):
@@ -313,13 +314,13 @@ def pack_kernels(scalar):
 
     @wp.kernel(module="unique", enable_backward=False)
     def gather(own: wp.array2d(dtype=veci), stretch: wp.array(dtype=scalar), mirror: wp.array2d(dtype=vecn)):
-        """The plastic stretch per offset and packet from the per-slot one (flat); broken where no bond."""
+        """The plastic stretch per packet and offset from the per-slot one (flat); broken where no bond."""
         m, p = wp.tid()
         slots = own[m, p]
         v = vecn()
         for l in range(wp.static(LANES)):
             v[l] = wp.where(slots[l] >= 0, stretch[wp.max(slots[l], 0)], scalar(BROKEN_STRETCH))
-        mirror[m, p] = v
+        mirror[p, m] = v
 
     return pack, unpack, gather
 
@@ -333,7 +334,7 @@ def packet_stretch_of(state, plan: PacketPlan) -> PacketStretch:
     if mirror is None or mirror.plan is not plan or mirror.source is not source:
         flat = wp.array(ptr=source.ptr, dtype=source.dtype, shape=(source.size,), device=source.device, copy=False)
         mirror = state.packet_stretch = PacketStretch(plan, source, flat, wp.empty(
-            plan.own.shape, dtype=plan.u.dtype, device=source.device))
+            plan.own.shape[::-1], dtype=plan.u.dtype, device=source.device))
     if not mirror.synced:
         gather = pack_kernels(source.dtype)[2]
         wp.launch(gather, dim=plan.own.shape, inputs=[plan.own, mirror.flat], outputs=[mirror.array],
