@@ -9,10 +9,10 @@ row (b + dy, c + dz), shifted by dx lanes and spilling into the packet beside it
 displacements are kept as packets (per axis, eight values of consecutive x in one vector; rows
 padded to whole packets, ghost lanes have no bonds), and each offset is evaluated for eight
 bonds at once: the partners' eight lanes are one unaligned vector load (and their halves one
-unaligned add) through a view of the packets shifted by dx lanes (shifted_of), where a blend of
-two packets, lane by lane, cost 1.2x the time. The eight bonds of an offset share one reference
-vector d dx, so it and its length come from a table per offset (computed in float64, rounded
-once), not from positions: one square root a lane, and the stretch as (r^2 - r0^2) /
+unaligned add) through a view of the packets shifted by dx lanes (shifted_of), where a blend
+of two packets, lane by lane, took 1.28x the time (docs/performance.md). The eight bonds of an
+offset share one reference vector d dx, so it and its length come from a table per offset
+(computed in float64, rounded once), not from positions: one square root a lane, and the stretch as (r^2 - r0^2) /
 (r0 (r + r0)), which is exactly 0 at rest and has no cancellation. Against the pair kernel's
 (r - r0) / r0 from x0_j - x0_i (two rounded positions) that moves s by round-off.
 
