@@ -1,6 +1,7 @@
 """Where a CPU step of the bench's block goes: the solver's calls (bond forces, integrator with
 the relocation contact, the structure's advance, ...) and, inside the bond forces, the launches
-(summed over threads: above the bond forces' wall where threads share it) and the phases' walls,
+(summed over threads: above the bond forces' wall where threads share it; in all and by kernel)
+and the phases' walls,
 each wrapped in a timer for `--steps` steps after 50 to settle.
 
     python benchmarks/cpu_step_parts.py --size 10000 --threads 1 --threads 2
@@ -47,6 +48,19 @@ for name in ("eval_bond_forces", "eval_contact_forces", "update_pair_list", "int
     if hasattr(solver_module, name):
         timed(solver_module, name, f"solver: {name}")
 timed(bonds, "launch", "bond forces: every launch, summed over threads")
+every_launch = bonds.launch
+
+
+def launch_by_kernel(kernel, *a, **k):
+    t0 = time.perf_counter()
+    try:
+        return every_launch(kernel, *a, **k)
+    finally:
+        name = kernel.key.split("__locals__")[-1]
+        spent[f"bond forces: {name} launches, summed over threads"] += time.perf_counter() - t0
+
+
+bonds.launch = launch_by_kernel
 timed(bonds, "launch_together", "bond forces: the phases' walls")
 
 for threads in args.threads or [2]:
@@ -66,4 +80,4 @@ for threads in args.threads or [2]:
     print(f"{model.n_points:,} points, {threads} threads ({solver.plan.evaluation}, {phases} phases): "
           f"{wall / args.steps * 1e3:.3f} ms/step")
     for label, s in sorted(spent.items(), key=lambda kv: -kv[1]):
-        print(f"  {label:<48} {s / args.steps * 1e3:8.3f} ms/step")
+        print(f"  {label:<56} {s / args.steps * 1e3:8.3f} ms/step")

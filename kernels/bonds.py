@@ -335,5 +335,5 @@ def eval_packet_forces(model, state, plan) -> None:
         launch(kernel, order.shape[0], inputs + [order, pk.chunk_size], outputs, d, state)
 
     launch_together(plan.pool, launch_chunks, pk.launches)
-    launch(unpack, m.n_points, [pk.point_lane, pk.own_lanes, pk.partner_lanes, pk.broken_partner],
+    launch(unpack, pk.u.shape[1] - 2 * pk.halo, [pk.point_id, pk.halo, pk.acc_own, pk.acc_partner, pk.broken_partner],
            [state.acc, state.broken_count], d, state)

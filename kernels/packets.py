@@ -83,9 +83,7 @@ class PacketPlan:
     launches: list[wp.array]  # per thread, its run of whole chunks: int32 packet numbers (from 0, halo not counted)
 
     def __post_init__(self):
-        # the same memory as (3, packets x LANES) scalars, for the per-point pack and unpack
-        self.u_lanes, self.own_lanes, self.partner_lanes = (lanes_of(a) for a in (self.u, self.acc_own,
-                                                                                  self.acc_partner))
+        self.u_lanes = lanes_of(self.u)  # the same memory as (3, packets x LANES) scalars, for the per-point pack
         # and as the partners' packets, each lane shift dx one view, for the kernel
         self.u_shifted, self.partner_shifted = (shifted_of(a, self.reach_x) for a in (self.u, self.acc_partner))
 
@@ -293,24 +291,29 @@ def pack_kernels(scalar):
         lanes[1, at] = d[1]
         lanes[2, at] = d[2]
 
-    @wp.kernel(module="unique", enable_backward=False)
-    def unpack(point_lane: wp.array(dtype=wp.int32), own: wp.array2d(dtype=scalar), partner: wp.array2d(dtype=scalar),
-               broken_partner: wp.array2d(dtype=wp.int32), acc: wp.array(dtype=vec3), broken: wp.array(dtype=wp.int32)):
-        """acc = the own half + both chunk parities' partner halves, broken += both parities'
-        counts; the partner buffers zeroed for the next step."""
-        i = wp.tid()
-        at = point_lane[i]
-        a = vec3()
-        for k in range(3):
-            a[k] = own[k, at] + partner[k, at] + partner[k + 3, at]
-            partner[k, at] = scalar(0.0)
-            partner[k + 3, at] = scalar(0.0)
-        acc[i] = a
-        broken[i] = broken[i] + broken_partner[0, i] + broken_partner[1, i]
-        broken_partner[0, i] = 0
-        broken_partner[1, i] = 0
-
     vecn, veci = packet_types(scalar)
+
+    @wp.kernel(module="unique", enable_backward=False)
+    def unpack(point_id: wp.array(dtype=veci), halo: wp.int32, own: wp.array2d(dtype=vecn),
+               partner: wp.array2d(dtype=vecn), broken_partner: wp.array2d(dtype=wp.int32), acc: wp.array(dtype=vec3),
+               broken: wp.array(dtype=wp.int32)):
+        """acc = the own half + both chunk parities' partner halves, a packet at a time (eight lanes
+        in a vector, then to their points), broken += both parities' counts; the partner buffers
+        zeroed for the next step."""
+        p = wp.tid() + halo
+        ax = own[0, p] + partner[0, p] + partner[3, p]
+        ay = own[1, p] + partner[1, p] + partner[4, p]
+        az = own[2, p] + partner[2, p] + partner[5, p]
+        for k in range(6):
+            partner[k, p] = vecn()
+        ids = point_id[p]
+        for l in range(wp.static(LANES)):
+            i = ids[l]
+            if i >= 0:
+                acc[i] = vec3(ax[l], ay[l], az[l])
+                broken[i] = broken[i] + broken_partner[0, i] + broken_partner[1, i]
+                broken_partner[0, i] = 0
+                broken_partner[1, i] = 0
 
     @wp.kernel(module="unique", enable_backward=False)
     def gather(own: wp.array2d(dtype=veci), stretch: wp.array(dtype=scalar), mirror: wp.array2d(dtype=vecn)):

@@ -8,6 +8,7 @@ import warp as wp
 
 from warp_pd.errors import ConfigError
 from warp_pd.kernels.bonds import eval_bond_forces
+from warp_pd.kernels.packets import lanes_of
 from warp_pd.kernels.types import BROKEN_BELOW, HELD_ELASTIC, UNBROKEN
 from warp_pd.model import build_model
 from warp_pd.packet_plan import lattice_cells, plan_packets
@@ -162,14 +163,15 @@ def test_shifted_views_are_the_partners_lanes():
     with _solver("packets", body=LONG) as solver:
         pk = plan_packets(solver.model, 1)
     reach = pk.reach_x
-    flat = np.arange(pk.partner_lanes.size, dtype=np.float32).reshape(pk.partner_lanes.shape)
-    pk.partner_lanes.assign(flat)
+    scalars = lanes_of(pk.acc_partner)
+    flat = np.arange(scalars.size, dtype=np.float32).reshape(scalars.shape)
+    scalars.assign(flat)
     view = pk.partner_shifted.numpy()  # (2 reach + 1, 6, packets, 8), the same memory
     q = np.arange(1, pk.acc_partner.shape[1] - 1)  # a packet with neighbours on both sides
     for g in range(2 * reach + 1):
         lanes = 8 * q[:, None] + (g - reach) + np.arange(8)[None, :]
         assert np.array_equal(view[g][:, q], flat[:, lanes])
-    pk.partner_lanes.zero_()
+    scalars.zero_()
 
 
 def test_packets_follow_a_state_assigned_after_a_step():
