@@ -326,14 +326,16 @@ def eval_packet_forces(model, state, plan) -> None:
     launch(pack, m.n_points, [state.u, pk.point_lane], [pk.u_lanes], d, state)
     kernel = packet_force_kernel(m.scalar, m.parabolic, m.breaks_in_compression, m.unbreakable is not None,
                                  pk.reach_x)
-    inputs = [pk.reference, pk.u, pk.u_shifted, pk.group, pk.delta, pk.linear, pk.own, pk.rev, pk.point_id, m.bond_count, m.unbreakable,
-              mirror.flat, mirror.array, m.c0, m.inv_delta2, m.volume_m3, 1.0 / m.density_kg_m3, m.s0, m.sc,
-              m.s_yield, pk.halo]
-    outputs = [pk.acc_own, pk.partner_shifted, pk.broken_partner, state.broken_count, state.broken_total, state.damage_sum]
+    inputs = [pk.reference, pk.u, pk.u_shifted, pk.group, pk.delta, pk.linear, pk.own, pk.rev, pk.point_id,
+              m.bond_count, m.unbreakable, mirror.flat, mirror.array, m.c0, m.inv_delta2, m.volume_m3,
+              1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield, pk.halo]
+    outputs = [pk.acc_own, pk.partner_shifted, pk.broken_partner, state.broken_count, state.broken_total,
+               state.damage_sum]
 
     def launch_chunks(order):
         launch(kernel, order.shape[0], inputs + [order, pk.chunk_size], outputs, d, state)
 
     launch_together(plan.pool, launch_chunks, pk.launches)
-    launch(unpack, pk.u.shape[1] - 2 * pk.halo, [pk.point_id, pk.halo, pk.acc_own, pk.acc_partner, pk.broken_partner],
+    real_packets = pk.u.shape[1] - 2 * pk.halo
+    launch(unpack, real_packets, [pk.point_id, pk.halo, pk.acc_own, pk.acc_partner, pk.broken_partner],
            [state.acc, state.broken_count], d, state)

@@ -12,9 +12,10 @@ bonds at once: the partners' eight lanes are one unaligned vector load (and thei
 unaligned add) through a view of the packets shifted by dx lanes (shifted_of), where a blend
 of two packets, lane by lane, took 1.28x the time (docs/performance.md). The eight bonds of an
 offset share one reference vector d dx, so it and its length come from a table per offset
-(computed in float64, rounded once), not from positions: one square root a lane, and the stretch as (r^2 - r0^2) /
-(r0 (r + r0)), which is exactly 0 at rest and has no cancellation. Against the pair kernel's
-(r - r0) / r0 from x0_j - x0_i (two rounded positions) that moves s by round-off.
+(computed in float64, rounded once), not from positions: one square root a lane, and the
+stretch as (r^2 - r0^2) / (r0 (r + r0)), which is exactly 0 at rest and has no cancellation.
+Against the pair kernel's (r - r0) / r0 from x0_j - x0_i (two rounded positions) that moves s
+by round-off.
 
 The bond state stays where every other kernel, the checkpoints and the outputs read it: the
 per-slot plastic stretch. The kernel reads a copy of it in its own layout, eight stretches a
