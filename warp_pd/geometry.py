@@ -27,6 +27,14 @@ def lattice_points(body: Body) -> np.ndarray:
     return np.asarray(body.origin_m) + (idx + 0.5) * body.dx
 
 
+def lattice_bond_vectors(steps, dx_m: float) -> np.ndarray:
+    """(k, 4) float64: each lattice step's bond vector steps dx [m] (steps (k, 3) in lattice
+    units along the physical axes) and its length, exact in float64, rounded once by the caller
+    to the working precision: the reference vector of every bond with that step."""
+    xi = np.asarray(steps, dtype=np.float64) * dx_m
+    return np.column_stack([xi, np.linalg.norm(xi, axis=1)])
+
+
 def fixed_mask(points: np.ndarray, body: Body, boundary: Boundary) -> np.ndarray:
     """True for points within `fixed_layers` lattice layers of a fixed face."""
     lo = np.asarray(body.origin_m)

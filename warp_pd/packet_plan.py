@@ -9,6 +9,7 @@ import numpy as np
 import warp as wp
 
 from .errors import ConfigError
+from .geometry import lattice_bond_vectors
 from .kernels.packets import LANES, PacketPlan, packet_types
 from .launch_plan import BANDS_PER_PHASE_STEP, MAX_BANDS, reverse_slots
 
@@ -128,10 +129,10 @@ def plan_packets(model, threads: int, required: bool = True) -> PacketPlan | Non
 
     scalar = model.scalar
     vecn, veci = packet_types(scalar)
-    # each offset's x0_j - x0_i, the lattice vector d dx exactly in float64, its length and inverse
-    xi = np.rint((model.x0_host[j[first_of]] - model.x0_host[i[first_of]]) / model.dx_m) * model.dx_m
-    r0 = np.linalg.norm(xi, axis=1)
-    reference = np.column_stack([xi, r0, 1.0 / r0]).astype(np.float32 if scalar is wp.float32 else np.float64)
+    # each offset's x0_j - x0_i as its lattice vector, its length and the length's inverse
+    vectors = lattice_bond_vectors(np.rint((model.x0_host[j[first_of]] - model.x0_host[i[first_of]]) / model.dx_m),
+                                   model.dx_m)
+    reference = np.column_stack([vectors, 1.0 / vectors[:, 3]]).astype(np.float32 if scalar is wp.float32 else np.float64)
 
     def arr(a, dtype):
         return wp.array(a, dtype=dtype, device=model.device)

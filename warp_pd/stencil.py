@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from .geometry import lattice_axes_order
+from .geometry import lattice_axes_order, lattice_bond_vectors
 from .kernels.types import vec3_of
 from .surface import bulk_offsets
 
@@ -125,9 +125,9 @@ def build_stencil(shape, origin_m, dx_m: float, horizon_ratio: float, tolerance:
         coords[start:start + dims[p], axis] = np.asarray(origin_m)[axis] + (np.arange(dims[p]) + 0.5) * dx_m
         start += dims[p]
     np_scalar = np.float32 if scalar is wp.float32 else np.float64
-    xi = np.zeros((S, 3))
-    xi[:, list(order)] = d * dx_m  # index axis p is physical axis order[p]
-    references = np.column_stack([xi, np.linalg.norm(xi, axis=1)]).astype(np_scalar)
+    steps = np.zeros((S, 3), dtype=np.int64)
+    steps[:, list(order)] = d  # index axis p is physical axis order[p]
+    references = lattice_bond_vectors(steps, dx_m).astype(np_scalar)
 
     def arr(a, dtype):
         return wp.array(a, dtype=dtype, device=device)
