@@ -1,7 +1,8 @@
 """Where a CPU step of the bench's block goes: the solver's calls (bond forces, integrator with
 the relocation contact, the structure's advance, ...) and, inside the bond forces, the launches
 (summed over threads: above the bond forces' wall where threads share it; in all and by kernel)
-and the phases' walls,
+and the phases' walls
+(and, where threads share a phase, when each thread's launch starts and how long it runs),
 each wrapped in a timer for `--steps` steps after 50 to settle.
 
     python benchmarks/cpu_step_parts.py --size 10000 --threads 1 --threads 2
@@ -9,6 +10,7 @@ each wrapped in a timer for `--steps` steps after 50 to settle.
 import argparse
 import collections
 import dataclasses
+import statistics
 import time
 
 import warp as wp
@@ -51,17 +53,53 @@ timed(bonds, "launch", "bond forces: every launch, summed over threads")
 every_launch = bonds.launch
 
 
+# Each launch_together of several launches: (its wall, [(start, end) of each launch from its start]) [s].
+together_spans = []
+open_together = []
+every_together = bonds.launch_together
+
+
 def launch_by_kernel(kernel, *a, **k):
     t0 = time.perf_counter()
     try:
         return every_launch(kernel, *a, **k)
     finally:
+        t1 = time.perf_counter()
         name = kernel.key.split("__locals__")[-1]
-        spent[f"bond forces: {name} launches, summed over threads"] += time.perf_counter() - t0
+        spent[f"bond forces: {name} launches, summed over threads"] += t1 - t0
+        if open_together:
+            start, launches = open_together[-1]
+            launches.append((t0 - start, t1 - start))
+
+
+def together(*a, **k):
+    open_together.append((time.perf_counter(), []))
+    try:
+        return every_together(*a, **k)
+    finally:
+        start, launches = open_together.pop()
+        wall = time.perf_counter() - start
+        spent["bond forces: the phases' walls"] += wall
+        if len(launches) > 1:
+            together_spans.append((wall, sorted(launches)))
+
+
+def print_threads(spans) -> None:
+    """Medians over the phases of: when the last launch starts, the shortest and longest launch,
+    the wall; where the wall exceeds the mean launch, the threads wait."""
+    def median_ms(values):
+        return statistics.median(values) * 1e3
+    last_start = median_ms([launches[-1][0] for _, launches in spans])
+    shortest = median_ms([min(e - s for s, e in launches) for _, launches in spans])
+    longest = median_ms([max(e - s for s, e in launches) for _, launches in spans])
+    mean = median_ms([sum(e - s for s, e in launches) / len(launches) for _, launches in spans])
+    wall = median_ms([w for w, _ in spans])
+    print(f"  threads (medians over phases): the last launch starts {last_start:.3f} ms after the phase, launches "
+          f"{shortest:.3f}-{longest:.3f} ms (mean {mean:.3f}), the phase's wall {wall:.3f} ms")
 
 
 bonds.launch = launch_by_kernel
-timed(bonds, "launch_together", "bond forces: the phases' walls")
+bonds.launch_together = together
 
 for threads in args.threads or [2]:
     config = block_scenario(args.size, "float32")
@@ -73,6 +111,7 @@ for threads in args.threads or [2]:
         stepper = solver_module.Stepper(solver, state, config.time.dt_s, block=10)
         stepper.run(50)
         spent.clear()
+        together_spans.clear()
         t0 = time.perf_counter()
         stepper.run(args.steps)
         wall = time.perf_counter() - t0
@@ -81,3 +120,5 @@ for threads in args.threads or [2]:
           f"{wall / args.steps * 1e3:.3f} ms/step")
     for label, s in sorted(spent.items(), key=lambda kv: -kv[1]):
         print(f"  {label:<56} {s / args.steps * 1e3:8.3f} ms/step")
+    if together_spans:
+        print_threads(together_spans)
