@@ -3,9 +3,10 @@ the relocation contact, the structure's advance, ...) and, inside the bond force
 (summed over threads: above the bond forces' wall where threads share it; in all and by kernel)
 and the phases' walls
 (and, where threads share a phase, when each thread's launch starts and how long it runs),
-each wrapped in a timer for `--steps` steps after 50 to settle.
+each wrapped in a timer for `--steps` steps after `--settle` to settle.
 
     python benchmarks/cpu_step_parts.py --size 10000 --threads 1 --threads 2
+    python benchmarks/cpu_step_parts.py --scenario ice_column --settle 2000 --steps 1000
 """
 import argparse
 import collections
@@ -22,12 +23,16 @@ wp.init()
 import warp_pd.kernels.bonds as bonds  # noqa: E402
 import warp_pd.solver as solver_module  # noqa: E402
 from warp_pd.bench import _precompress, block_scenario  # noqa: E402
+from warp_pd.config import load_scenario  # noqa: E402
 from warp_pd.model import build_model  # noqa: E402
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--size", type=int, default=10000, help="block size [points]")
 ap.add_argument("--threads", type=int, action="append", default=[], help="CPU threads (several to compare)")
 ap.add_argument("--steps", type=int, default=300, help="steps timed [-]")
+ap.add_argument("--scenario", default="", help="a built-in scenario in place of the block (e.g. ice_column)")
+ap.add_argument("--settle", type=int, default=50, help="steps before the timed ones [-] (the ice meets the "
+                "structure after 200)")
 args = ap.parse_args()
 
 spent = collections.defaultdict(float)
@@ -102,14 +107,14 @@ bonds.launch = launch_by_kernel
 bonds.launch_together = together
 
 for threads in args.threads or [2]:
-    config = block_scenario(args.size, "float32")
+    config = load_scenario(args.scenario).config if args.scenario else block_scenario(args.size, "float32")
     config = dataclasses.replace(config, numerics=dataclasses.replace(config.numerics, cpu_threads=threads))
     model = build_model(config, "cpu")
     with solver_module.Solver(model, config.numerics, config.output.series_every_steps) as solver:
         state = solver.new_state(history_rows=200)
         _precompress(model, state)
         stepper = solver_module.Stepper(solver, state, config.time.dt_s, block=10)
-        stepper.run(50)
+        stepper.run(args.settle)
         spent.clear()
         together_spans.clear()
         t0 = time.perf_counter()
