@@ -81,7 +81,7 @@ class PacketPlan:
     broken_partner: wp.array  # int32 (2, points): bonds broken at the upper end, by chunk % 2
     chunk_size: int  # packets per chunk (warp_pd/packet_plan.py: plan_chunks)
     n_chunks: int
-    launches: list[wp.array]  # per thread, its run of whole chunks: int32 packet numbers (from 0, halo not counted)
+    launches: list[wp.array]  # per thread t, chunks t, t + threads, ...: int32 packet numbers (from 0, no halo)
 
     def __post_init__(self):
         self.u_lanes = lanes_of(self.u)  # the same memory as (3, packets x LANES) scalars, for the per-point pack

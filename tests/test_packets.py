@@ -136,8 +136,8 @@ def test_packets_give_the_same_bits_on_one_two_and_three_threads(body):
 def test_chunks_of_one_parity_never_write_one_entry(body):
     """A packet p writes partner halves into p .. p + max(delta) + 1 (kernels/packets.py): chunk c
     into [c B, (c + 1) B + max(delta)], which misses chunk c + 2's [(c + 2) B, ...) iff the chunk
-    size B > max(delta). The chunks cover every real packet once, each launch walks a run of
-    whole chunks in order, and the layout is the same on any number of threads."""
+    size B > max(delta). The chunks cover every real packet once, launch t walks whole chunks
+    t, t + launches, ... in order, and the layout is the same on any number of threads."""
     with _solver("packets", body=body) as solver:
         model = solver.model
     layouts = set()
@@ -148,9 +148,11 @@ def test_chunks_of_one_parity_never_write_one_entry(body):
         assert pk.n_chunks * pk.chunk_size >= real > (pk.n_chunks - 1) * pk.chunk_size
         assert len(pk.launches) == min(threads, pk.n_chunks)
         walked = np.concatenate([order.numpy() for order in pk.launches])
-        assert np.array_equal(walked, np.arange(real))
-        for order in pk.launches:
-            assert order.numpy()[0] % pk.chunk_size == 0  # starts a chunk
+        assert np.array_equal(np.sort(walked), np.arange(real))
+        for t, order in enumerate(pk.launches):
+            chunks = np.arange(t, pk.n_chunks, len(pk.launches))
+            whole = [np.arange(c * pk.chunk_size, min(real, (c + 1) * pk.chunk_size)) for c in chunks]
+            assert np.array_equal(order.numpy(), np.concatenate(whole))
         layouts.add((pk.chunk_size, pk.n_chunks))
     assert len(layouts) == 1
     if body is LONG:

@@ -72,9 +72,11 @@ def plan_chunks(packets: int, reach: int, threads: int, device) -> tuple[int, in
     chunks = -(-packets // size)
     use = max(1, min(threads, chunks))
     launches = []
-    for t in range(use):  # each thread walks its run of chunks in order
-        first, last = t * chunks // use, (t + 1) * chunks // use
-        order = np.arange(first * size, min(packets, last * size), dtype=np.int32)
+    for t in range(use):
+        # Thread t takes chunks t, t + use, ... in order: strips across the whole body, so that
+        # where the work is (broken bonds cost less than intact ones) it is shared.
+        mine = [np.arange(c * size, min(packets, (c + 1) * size), dtype=np.int32) for c in range(t, chunks, use)]
+        order = np.concatenate(mine) if mine else np.zeros(0, np.int32)
         if order.size:
             launches.append(wp.array(order, dtype=wp.int32, device=device))
     return size, chunks, launches
