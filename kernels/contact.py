@@ -42,6 +42,24 @@ def relocation_func(scalar, has_bc: bool):
         push: wp.array(dtype=wp.int64),
         contacts: wp.array(dtype=wp.int32),
     ):
+        # Most points are far from every cylinder: tell those in float32 first and only the rest
+        # in float64. The margin, 1 mm + 1e-5 of the coordinates' size, is ~100 times the float32
+        # round-off of the radial distance (a few ulp of the coordinates, 6e-8 of their size each),
+        # so a point it leaves out is outside in float64 too, and the contacts are the same.
+        y32 = wp.vec3f(x0[i]) + wp.vec3f(u[i])
+        size = wp.abs(y32[0]) + wp.abs(y32[1]) + wp.abs(y32[2])
+        near = int(0)
+        for b in range(center.shape[0]):
+            c32 = wp.vec3f(center[b])
+            rel32 = y32 - c32
+            a32 = wp.vec3f(axis[b])
+            radial32 = rel32 - wp.dot(rel32, a32) * a32
+            reach = wp.float32(radius[b]) + wp.float32(1.0e-3) + wp.float32(1.0e-5) * (
+                size + wp.abs(c32[0]) + wp.abs(c32[1]) + wp.abs(c32[2]))
+            if wp.length_sq(radial32) < reach * reach:
+                near = 1
+        if near == 0:
+            return
         free = wp.vec3d(1.0, 1.0, 1.0)
         if wp.static(has_bc):
             b_set = bc_index[i]

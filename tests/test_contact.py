@@ -102,3 +102,45 @@ def test_the_update_cannot_end_bond_forces_of_several_launches():
     with pytest.raises(ValueError, match="one launch"):
         Solver(sim.model, sim.config.numerics, update_in_bond_launch=True)
     Solver(sim.model, sim.config.numerics).close()  # the default asks nothing of the plan
+
+
+@pytest.mark.parametrize("origin", [0.0, 1.0e4])
+def test_every_point_inside_is_relocated_far_from_the_origin(device, origin):
+    """The relocation first tells far points in float32 (kernels/contact.py), where a point
+    1e4 m from the origin is known to ~1 mm: a point that float64 finds inside must still be
+    relocated. Points scattered within +-2 mm of an inclined cylinder's surface: the count of
+    relocated points equals the count of points with d0 < R, d0 the float64 distance of
+    x0 + u (both as float32, as the kernel reads them) from the axis (Eq 12)."""
+    from warp_pd.kernels.integrate import relocate_into_cylinders
+
+    axis = np.array([0.0, 0.6, 0.8])
+    radius, dx = 0.3, 0.1
+    center = np.array([origin + 0.35, origin, 0.0])
+    cfg = make_scenario(
+        body={"points": [8, 8, 8], "spacing_m": dx, "origin_m": [origin, origin, 0.0], "horizon_ratio": 1.0},
+        cylinders={"pin": {"diameter_m": 2 * radius, "axis": axis.tolist(),
+                           "center_m": (center + [10.0, 0.0, 0.0]).tolist(), "speed_m_s": 0.0}},
+    )
+    sim = Sim(cfg, device)
+    model, state = sim.model, sim.state
+    state.cylinder_center.assign(center[None, :])  # through the body: it may not start there
+    x0 = model.x0_host.astype(np.float32).astype(np.float64)
+
+    def distance(y):
+        rel = y - center
+        return np.linalg.norm(rel - np.outer(rel @ axis, axis), axis=1)
+
+    # each point moved radially to within +-2 mm of the surface (those that can be: off the axis)
+    rel = x0 - center
+    radial = rel - np.outer(rel @ axis, axis)
+    d = np.linalg.norm(radial, axis=1)
+    rng = np.random.default_rng(5)
+    target = radius + rng.uniform(-2e-3, 2e-3, size=d.size)
+    u = np.where(d[:, None] > 1e-9, radial / np.maximum(d, 1e-9)[:, None] * (target - d)[:, None], 0.0)
+    state.u.assign(u.astype(np.float32))
+    y = x0 + state.u.numpy().astype(np.float64)
+    inside = int((distance(y) < radius).sum())
+    assert 100 < inside < model.n_points - 100  # points on both sides of the surface
+    state.contacts.zero_()
+    relocate_into_cylinders(model, state, 1e-4)
+    assert int(state.contacts.numpy()[0]) == inside
