@@ -12,6 +12,7 @@ per step than two kernels, with the same arithmetic in the same order.
 
 import functools
 
+import numpy as np
 import warp as wp
 
 from .contact import relocation_func
@@ -22,6 +23,7 @@ from .types import ModelArrays, StateArrays, vec3_of
 @functools.cache
 def integration_func(scalar, has_bc: bool):
     vec3 = vec3_of(scalar)
+    largest = scalar(np.finfo(np.float32 if scalar is wp.float32 else np.float64).max)
 
     @wp.func
     def integrate_point(
@@ -49,8 +51,9 @@ def integration_func(scalar, has_bc: bool):
         ui = u[i] + vi * dt
         v[i] = vi
         u[i] = ui
-        # A NaN or inf anywhere reaches u within a step or two: flag it for the host.
-        if not (wp.isfinite(ui[0]) and wp.isfinite(ui[1]) and wp.isfinite(ui[2])):
+        # A NaN or inf anywhere reaches u within a step or two: flag it for the host. |x| <= the
+        # largest finite value is isfinite(x) (a NaN compares false), without its library call.
+        if not (wp.abs(ui[0]) <= largest and wp.abs(ui[1]) <= largest and wp.abs(ui[2]) <= largest):
             nonfinite[0] = 1
 
     return integrate_point
