@@ -71,14 +71,13 @@ def plan_chunks(packets: int, reach: int, threads: int, device) -> tuple[int, in
     size = -(-packets // chunks)
     chunks = -(-packets // size)
     use = max(1, min(threads, chunks))
+    # Thread t takes chunks t, t + use, ... in order (every one holds a packet): strips across
+    # the whole body, so that where the work is (broken bonds cost less than intact ones) it is shared.
+    by_chunk = np.arange(chunks * size, dtype=np.int32).reshape(chunks, size)
     launches = []
     for t in range(use):
-        # Thread t takes chunks t, t + use, ... in order: strips across the whole body, so that
-        # where the work is (broken bonds cost less than intact ones) it is shared.
-        mine = [np.arange(c * size, min(packets, (c + 1) * size), dtype=np.int32) for c in range(t, chunks, use)]
-        order = np.concatenate(mine) if mine else np.zeros(0, np.int32)
-        if order.size:
-            launches.append(wp.array(order, dtype=wp.int32, device=device))
+        order = by_chunk[t::use].ravel()
+        launches.append(wp.array(order[order < packets], dtype=wp.int32, device=device))
     return size, chunks, launches
 
 
