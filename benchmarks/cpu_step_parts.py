@@ -112,7 +112,8 @@ for threads in args.threads or [2]:
     model = build_model(config, "cpu")
     with solver_module.Solver(model, config.numerics, config.output.series_every_steps) as solver:
         state = solver.new_state(history_rows=200)
-        _precompress(model, state)
+        if not args.scenario:
+            _precompress(model, state)  # the bench's block; a scenario starts as it says
         stepper = solver_module.Stepper(solver, state, config.time.dt_s, block=10)
         stepper.run(args.settle)
         spent.clear()
@@ -120,7 +121,8 @@ for threads in args.threads or [2]:
         t0 = time.perf_counter()
         stepper.run(args.steps)
         wall = time.perf_counter() - t0
-        phases = 1 if solver.plan.packet_plan is not None else len(solver.plan.pair_plan.phases)
+        plan = solver.plan
+        phases = len(plan.pair_plan.phases) if plan.pair_plan is not None else 1  # packets, directed: one
     print(f"{model.n_points:,} points, {threads} threads ({solver.plan.evaluation}, {phases} phases): "
           f"{wall / args.steps * 1e3:.3f} ms/step")
     for label, s in sorted(spent.items(), key=lambda kv: -kv[1]):
