@@ -16,6 +16,8 @@ from warp_pd.config import load_scenario
 from warp_pd.errors import StabilityError
 from warp_pd.runner import RunOptions, run_scenario, with_duration
 
+from .conftest import Sim, make_scenario
+
 SMALL = ["body.points=[30, 30, 3]", "body.size_m=[2.6, 2.6, 0.26]", "cylinders.structure.center_m=[3.6, 1.3, 0.0]",
          "output.snapshot_interval_s=0.0", "output.flush_interval_s=0.01"]
 
@@ -114,3 +116,25 @@ def test_free_memory_is_known_on_the_cpu_without_psutil(monkeypatch):
     monkeypatch.setattr(type(wp.get_device("cpu")), "free_memory", property(lambda self: 0))
     free = free_bytes("cpu")
     assert free is None or free > 100 * 2**20
+
+
+@pytest.mark.parametrize("precision", ["float32", "float64"])
+@pytest.mark.parametrize("value", [np.inf, -np.inf, np.nan])
+def test_the_integrator_flags_a_displacement_that_is_not_finite(device, precision, value):
+    """state.nonfinite is set when u becomes inf or NaN, and stays clear for the largest finite
+    values, in either precision (the test is |u| <= the largest finite value)."""
+    from warp_pd.kernels.integrate import integrate
+
+    sim = Sim(make_scenario(numerics={"precision": precision}), device)
+    model, state = sim.model, sim.state
+    dtype = np.float32 if precision == "float32" else np.float64
+    u = np.zeros((model.n_points, 3), dtype=dtype)
+    u[1, 2] = np.finfo(dtype).max  # finite: no flag
+    u[2, 0] = -np.finfo(dtype).max
+    state.u.assign(u)
+    integrate(model, state, 1, 0.0)
+    assert int(state.nonfinite.numpy()[0]) == 0
+    u[model.n_points // 2, 1] = value
+    state.u.assign(u)
+    integrate(model, state, 1, 0.0)
+    assert int(state.nonfinite.numpy()[0]) == 1

@@ -2,7 +2,6 @@
 launches instead, from the state it started in, with a warning (a capture runs nothing)."""
 
 import numpy as np
-import pytest
 import warp as wp
 
 from .conftest import Sim, make_scenario
@@ -36,25 +35,3 @@ def test_a_graph_that_cannot_be_instantiated_falls_back_to_plain_launches(monkey
     assert np.array_equal(fallen.state.history.numpy(), reference.state.history.numpy())
     stepper.run(10)  # and stays on plain launches, without warning again
     assert int(fallen.state.step.numpy()[0]) == 35 and len(notes) == 1
-
-
-@pytest.mark.parametrize("precision", ["float32", "float64"])
-@pytest.mark.parametrize("value", [np.inf, -np.inf, np.nan])
-def test_the_integrator_flags_a_displacement_that_is_not_finite(device, precision, value):
-    """state.nonfinite is set when u becomes inf or NaN, and stays clear for the largest finite
-    values, in either precision (the test is |u| <= the largest finite value)."""
-    from warp_pd.kernels.integrate import integrate
-
-    sim = Sim(make_scenario(numerics={"precision": precision}), device)
-    model, state = sim.model, sim.state
-    dtype = np.float32 if precision == "float32" else np.float64
-    u = np.zeros((model.n_points, 3), dtype=dtype)
-    u[1, 2] = np.finfo(dtype).max  # finite: no flag
-    u[2, 0] = -np.finfo(dtype).max
-    state.u.assign(u)
-    integrate(model, state, 1, 0.0)
-    assert int(state.nonfinite.numpy()[0]) == 0
-    u[model.n_points // 2, 1] = value
-    state.u.assign(u)
-    integrate(model, state, 1, 0.0)
-    assert int(state.nonfinite.numpy()[0]) == 1
