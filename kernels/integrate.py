@@ -23,7 +23,7 @@ from .types import ModelArrays, StateArrays, vec3_of
 @functools.cache
 def integration_func(scalar, has_bc: bool):
     vec3 = vec3_of(scalar)
-    largest = scalar(np.finfo(np.float32 if scalar is wp.float32 else np.float64).max)
+    largest = scalar(np.finfo(wp.dtype_to_numpy(scalar)).max)  # the largest finite value
 
     @wp.func
     def integrate_point(

@@ -133,7 +133,7 @@ def plan_packets(model, threads: int, required: bool = True) -> PacketPlan | Non
     # each offset's x0_j - x0_i as its lattice vector, its length and the length's inverse
     vectors = lattice_bond_vectors(np.rint((model.x0_host[j[first_of]] - model.x0_host[i[first_of]]) / model.dx_m),
                                    model.dx_m)
-    reference = np.column_stack([vectors, 1.0 / vectors[:, 3]]).astype(np.float32 if scalar is wp.float32 else np.float64)
+    reference = np.column_stack([vectors, 1.0 / vectors[:, 3]]).astype(wp.dtype_to_numpy(scalar))
 
     def arr(a, dtype):
         return wp.array(a, dtype=dtype, device=model.device)
