@@ -26,6 +26,7 @@ import functools
 
 import warp as wp
 
+from .addressing import point_load, slot_load, slot_store
 from .finish import last_to_finish
 from .fixed_point import damage_quanta
 from .launch import LaunchPlan, launch, launch_together
@@ -61,6 +62,11 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     ints = wp.types.vector(unroll, wp.int32)
     scalars = wp.types.vector(unroll, scalar)
     vectors = wp.types.matrix((unroll, 3), scalar)
+    # the inner loop's loads and stores, without Warp's negative-index wrap (kernels/addressing.py)
+    load_vec3, load_vec4, load_int, load_row = point_load(vec3), point_load(vec4), point_load(wp.int32), point_load(wp.int16)
+    load_offset = point_load(wp.vec4i)
+    load_stretch, store_stretch = slot_load(scalar), slot_store(scalar)
+    load_flag, store_flag, load_partner = slot_load(wp.uint8), slot_store(wp.uint8), slot_load(wp.int32)
 
     @wp.kernel(module="unique", enable_backward=False, module_options={"fast_math": fast_math})
     def bond_forces(
@@ -105,9 +111,9 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         i = t - lane * points_here + first_point
         xi_i = vec3()
         if wp.static(not references):
-            xi_i = x0[i]
-        u_i = u[i]
-        count = bond_count[i]
+            xi_i = load_vec3(x0, i)
+        u_i = load_vec3(u, i)
+        count = load_int(bond_count, i)
         cell = wp.vec3i()
         row = int(0)
         if wp.static(stencil):
@@ -132,26 +138,26 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                 if wp.static(stencil):
                     number = b  # a point with the whole stencil: slot k is offset k
                     if count != stencil_size:
-                        number = wp.int32(class_rows[row + b])
-                    offset = offsets[number]
+                        number = wp.int32(load_row(class_rows, row + b))
+                    offset = load_offset(offsets, number)
                     partners[q] = i + offset[3]
                     if wp.static(references):
-                        ref = reference[number]
+                        ref = load_vec4(reference, number)
                         x_j[q] = vec3(ref[0], ref[1], ref[2])
                         r0_table[q] = ref[3]
                     else:
                         x_j[q] = cell_position(cell_shift(cell, offset), dims, coords)
                 else:
-                    partners[q] = partner[b, i]
+                    partners[q] = load_partner(partner, b, i)
                 if kq < count:
                     live[q] = 1
                 if wp.static(plastic):
-                    sp_old[q] = plastic_stretch[b, i]
+                    sp_old[q] = load_stretch(plastic_stretch, b, i)
                 dead = False
                 if wp.static(in_stretch):
                     dead = sp_old[q] >= scalar(BROKEN_BELOW)
                 elif wp.static(damage):
-                    dead = alive[b, i] == wp.uint8(0)
+                    dead = load_flag(alive, b, i) == wp.uint8(0)
                 if dead:
                     if wp.static(capped):
                         pushes_only[q] = 1
@@ -160,8 +166,8 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
             u_j = vectors()
             for q in range(unroll):
                 if wp.static(not stencil):
-                    x_j[q] = x0[partners[q]]
-                u_j[q] = u[partners[q]]
+                    x_j[q] = load_vec3(x0, partners[q])
+                u_j[q] = load_vec3(u, partners[q])
             for q in range(unroll):
                 if live[q] != 0:
                     j = partners[q]
@@ -196,9 +202,9 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                                     broke = False
                             if broke:
                                 if wp.static(in_stretch):
-                                    plastic_stretch[b, i] = scalar(BROKEN_STRETCH)
+                                    store_stretch(plastic_stretch, b, i, scalar(BROKEN_STRETCH))
                                 else:
-                                    alive[b, i] = wp.uint8(0)
+                                    store_flag(alive, b, i, wp.uint8(0))
                                 newly += 1
                         if wp.static(plastic):
                             if not broke:
@@ -207,14 +213,14 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                                 if s - sp < -s_yield:
                                     if not held_elastic(unbreakable, i, j, wp.static(protected_points)):
                                         sp = s + s_yield
-                                        plastic_stretch[b, i] = sp
+                                        store_stretch(plastic_stretch, b, i, sp)
                                 elastic = s - sp
                     if not broke:
                         c = c0
                         if wp.static(parabolic):
                             c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
                         if wp.static(corrected):
-                            c = c * bond_factor[b, i]  # surface correction (kernels/surface.py)
+                            c = c * load_stretch(bond_factor, b, i)  # surface correction (kernels/surface.py)
                         if r > scalar(0.0):
                             f += (c * elastic * volume / r) * y
             k += unroll * lanes

@@ -1,0 +1,69 @@
+"""The bond loops' own addressing (kernels/addressing.py) reaches the element Warp's a[b, i] and
+a[i] reach, in either memory order of the per-slot arrays and past 2^31 bytes."""
+
+import numpy as np
+import warp as wp
+
+from warp_pd.kernels.addressing import point_load, slot_load, slot_store
+from warp_pd.kernels.slots import bond_major, new_slot_array, storage_order
+
+load_f32, store_f32 = slot_load(wp.float32), slot_store(wp.float32)
+load_u8, store_u8 = slot_load(wp.uint8), slot_store(wp.uint8)
+load_vec3, load_i16 = point_load(wp.vec3), point_load(wp.int16)
+
+
+@wp.kernel
+def read_both_ways(a: wp.array2d(dtype=wp.float32), v: wp.array(dtype=wp.vec3), r: wp.array(dtype=wp.int16),
+                   ours: wp.array2d(dtype=wp.float32), warps: wp.array2d(dtype=wp.float32),
+                   moved: wp.array2d(dtype=wp.float32)):
+    b, i = wp.tid()
+    x = load_vec3(v, i)
+    ours[b, i] = load_f32(a, b, i) + x[0] * 1000.0 + float(load_i16(r, i)) * 1e6
+    warps[b, i] = a[b, i] + v[i][0] * 1000.0 + float(r[i]) * 1e6
+    store_f32(moved, b, i, a[b, i])
+
+
+def slot_array(values: np.ndarray, bond_major: bool, device) -> wp.array:
+    """values (slots, n) in one memory order: k * n + i, or i * slots + k (a transposed view)."""
+    if bond_major:
+        return wp.array(values, dtype=wp.float32, device=device)
+    return wp.array(np.ascontiguousarray(values.T), dtype=wp.float32, device=device).transpose()
+
+
+def test_the_same_elements_as_warps_indexing_in_both_memory_orders(device):
+    rng = np.random.default_rng(3)
+    slots, n = 7, 13
+    values = rng.standard_normal((slots, n)).astype(np.float32)
+    v = wp.array(rng.standard_normal((n, 3)).astype(np.float32), dtype=wp.vec3, device=device)
+    r = wp.array(rng.integers(-50, 50, n).astype(np.int16), dtype=wp.int16, device=device)
+    for major in (True, False):
+        a = slot_array(values, major, device)
+        moved = slot_array(np.zeros_like(values), major, device)
+        ours = wp.zeros((slots, n), dtype=wp.float32, device=device)
+        warps = wp.zeros_like(ours)
+        wp.launch(read_both_ways, dim=(slots, n), inputs=[a, v, r, ours, warps, moved], device=device)
+        assert np.array_equal(ours.numpy(), warps.numpy())
+        assert np.array_equal(moved.numpy(), values)  # stored where a[b, i] reads
+
+
+@wp.kernel
+def far_slots(a: wp.array2d(dtype=wp.uint8), first_point: wp.int32, seen: wp.array(dtype=wp.int32)):
+    i = first_point + wp.tid()
+    k = a.shape[0] - 1
+    store_u8(a, k, i, wp.uint8(i - first_point + 5))
+    seen[wp.tid()] = wp.int32(load_u8(a, k, i))
+
+
+def test_slots_past_2_to_the_31_bytes(device):
+    """128 slots x (2^24 + 2) points of uint8: the last points' last slot lies past byte 2^31 in
+    either memory order, so b * stride0 + i * stride1 must be a 64-bit sum of 64-bit products."""
+    max_bonds, n = 128, 2**24 + 2
+    a = new_slot_array(max_bonds, n, wp.uint8, device, fill=0)
+    seen = wp.zeros(2, dtype=wp.int32, device=device)
+    wp.launch(far_slots, dim=2, inputs=[a, n - 2, seen], device=device)
+    assert seen.numpy().tolist() == [5, 6]
+    flat = storage_order(a.numpy(), bond_major(device))
+    last = (127 * n + n - 1) if bond_major(device) else ((n - 1) * max_bonds + 127)
+    assert last > 2**31 - 1 and flat[last] == 6
+    assert int(flat.sum(dtype=np.int64)) == 5 + 6  # the two entries, nothing written elsewhere
+    del a, flat
