@@ -46,12 +46,14 @@ UNROLL = 2
 def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, breaks_in_compression: bool,
                       protected_points: bool, unroll: int = UNROLL,
                       capped: bool = False, corrected: bool = False, stencil: bool = False, tail: bool = False,
-                      fast_math: bool = False, references: bool = False):
+                      fast_math: bool = False, references: bool = False, max_registers: int = 0):
     """With `tail`, the thread that finishes last then runs the structures' update
     (kernels/structure.py), which needs the whole launch's broken-bond counts: one launch.
     `fast_math` compiles it with approximate square roots and divisions (CUDA). With
     `references` (stencil only), xi and |xi| come from the stencil's table per offset
-    (warp_pd/stencil.py): no positions loaded, one square root a bond instead of two."""
+    (warp_pd/stencil.py): no positions loaded, one square root a bond instead of two.
+    `max_registers` (CUDA; 0: the compiler's choice) caps the registers a thread, for more
+    threads resident per multiprocessor."""
     references = references and stencil
     vec3 = vec3_of(scalar)
     vec4 = wp.types.vector(4, scalar)
@@ -68,7 +70,8 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     load_stretch, store_stretch = slot_load(scalar), slot_store(scalar)
     load_flag, store_flag, load_partner = slot_load(wp.uint8), slot_store(wp.uint8), slot_load(wp.int32)
 
-    @wp.kernel(module="unique", enable_backward=False, module_options={"fast_math": fast_math})
+    @wp.kernel(module="unique", enable_backward=False, module_options={"fast_math": fast_math},
+               cuda_max_registers=max_registers or None)
     def bond_forces(
         x0: wp.array(dtype=vec3),
         u: wp.array(dtype=vec3),
@@ -122,6 +125,12 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         f = vec3()
         newly = int(0)
         k = lane
+        # explicit: the next batch's partners are loaded while this batch's positions arrive
+        next_partners = ints()
+        if wp.static(not stencil):
+            if count > 0:
+                for q in range(unroll):
+                    next_partners[q] = load_partner(partner, wp.min(lane + q * lanes, count - 1), i)
         while k < count:
             # Load `unroll` slots (k, k + lanes, ...), then their partners, then evaluate.
             slots = ints()
@@ -148,7 +157,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                     else:
                         x_j[q] = cell_position(cell_shift(cell, offset), dims, coords)
                 else:
-                    partners[q] = load_partner(partner, b, i)
+                    partners[q] = next_partners[q]
                 if kq < count:
                     live[q] = 1
                 if wp.static(plastic):
@@ -168,6 +177,9 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                 if wp.static(not stencil):
                     x_j[q] = load_vec3(x0, partners[q])
                 u_j[q] = load_vec3(u, partners[q])
+            if wp.static(not stencil):
+                for q in range(unroll):
+                    next_partners[q] = load_partner(partner, wp.min(k + (unroll + q) * lanes, count - 1), i)
             for q in range(unroll):
                 if live[q] != 0:
                     j = partners[q]
