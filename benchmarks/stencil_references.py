@@ -3,9 +3,11 @@ per-axis position tables (x0_j - x0_i, the CPU's stencil arithmetic) and its tab
 (xi and |xi|, the CUDA default), on the bench's blocks and the ice case, in one run, each
 variant timed in turn for `--rounds` rounds.
 
-    python benchmarks/stencil_references.py --device cuda --sizes 0,1000000,10000000 --unrolls 2,4
+    python benchmarks/stencil_references.py --device cuda --sizes 0,1000000,10000000 --unrolls 2,4 [--caps 0,64,48]
 
-Size 0 is the ice_column case; lanes are chosen automatically.
+Size 0 is the ice_column case; lanes are chosen automatically unless --lanes. --caps: each variant also with
+at most that many registers a thread (0: the compiler's choice); --no-positions leaves out the
+stencil with positions (the CPU's arithmetic).
 """
 import argparse
 
@@ -19,28 +21,33 @@ ap.add_argument("--unrolls", default="2")
 ap.add_argument("--rounds", type=int, default=2)
 ap.add_argument("--fast-math", action="store_true")
 ap.add_argument("--min-time", type=float, default=0.3)
+ap.add_argument("--caps", default="0")
+ap.add_argument("--lanes", default="0", help="threads a point (0: the automatic choice); several to compare")
+ap.add_argument("--no-positions", action="store_true")
 args = ap.parse_args()
 
 shipped = bonds.bond_force_kernel
 
 
-def variant(unroll: int, references: bool):
-    """The kernel factory with these two fixed (the explicit layout ignores `references`)."""
+def variant(unroll: int, references: bool, cap: int):
+    """The kernel factory with these fixed (the explicit layout ignores `references`)."""
     def factory(*a, **k):
-        return shipped(*a, **{**k, "unroll": unroll, "references": references})
+        return shipped(*a, **{**k, "unroll": unroll, "references": references, "max_registers": cap})
     return factory
 
 
-VARIANTS = (("explicit", "explicit", False), ("stencil, positions", "stencil", False),
-            ("stencil, references", "stencil", True))
+VARIANTS = tuple(v for v in (("explicit", "explicit", False), ("stencil, positions", "stencil", False),
+                              ("stencil, references", "stencil", True))
+                 if not (args.no_positions and v[0] == "stencil, positions"))
 for n in (int(s) for s in args.sizes.split(",")):
     for round_ in range(args.rounds):
         for name, layout, references in VARIANTS:
-            for unroll in (int(u) for u in args.unrolls.split(",")):
-                bonds.bond_force_kernel = variant(unroll, references)  # looked up at each launch
-                config = (ice_scenario("float32", layout=layout, fast_math=args.fast_math) if n == 0 else
-                          block_scenario(n, "float32", layout=layout, fast_math=args.fast_math))
+            for unroll, cap, lanes in ((int(u), int(c), int(w)) for u in args.unrolls.split(",")
+                                       for c in args.caps.split(",") for w in args.lanes.split(",")):
+                bonds.bond_force_kernel = variant(unroll, references, cap)  # looked up at each launch
+                config = (ice_scenario("float32", lanes, layout=layout, fast_math=args.fast_math) if n == 0 else
+                          block_scenario(n, "float32", lanes, layout=layout, fast_math=args.fast_math))
                 rec = bench_case("ice_column" if n == 0 else f"block-{n:.0e}", config, args.device, args.min_time)
-                print(f"round {round_ + 1} {rec['case']:<12} {name:<20} unroll {unroll} lanes {rec['bond_lanes']:>2} "
+                print(f"round {round_ + 1} {rec['case']:<12} {name:<20} unroll {unroll} cap {cap:>2} lanes {rec['bond_lanes']:>2} "
                       f"{rec['step_s'] * 1e3:9.4f} ms/step {rec['bond_updates_per_s'] / 1e9:8.2f} G bond/s", flush=True)
 bonds.bond_force_kernel = shipped
