@@ -22,6 +22,7 @@ ap.add_argument("--rounds", type=int, default=2)
 ap.add_argument("--fast-math", action="store_true")
 ap.add_argument("--min-time", type=float, default=0.3)
 ap.add_argument("--caps", default="0")
+ap.add_argument("--precision", default="float32")
 ap.add_argument("--lanes", default="0", help="threads a point (0: the automatic choice); several to compare")
 ap.add_argument("--no-positions", action="store_true")
 args = ap.parse_args()
@@ -45,8 +46,8 @@ for n in (int(s) for s in args.sizes.split(",")):
             for unroll, cap, lanes in ((int(u), int(c), int(w)) for u in args.unrolls.split(",")
                                        for c in args.caps.split(",") for w in args.lanes.split(",")):
                 bonds.bond_force_kernel = variant(unroll, references, cap)  # looked up at each launch
-                config = (ice_scenario("float32", lanes, layout=layout, fast_math=args.fast_math) if n == 0 else
-                          block_scenario(n, "float32", lanes, layout=layout, fast_math=args.fast_math))
+                config = (ice_scenario(args.precision, lanes, layout=layout, fast_math=args.fast_math) if n == 0 else
+                          block_scenario(n, args.precision, lanes, layout=layout, fast_math=args.fast_math))
                 rec = bench_case("ice_column" if n == 0 else f"block-{n:.0e}", config, args.device, args.min_time)
                 print(f"round {round_ + 1} {rec['case']:<12} {name:<20} unroll {unroll} cap {cap:>2} lanes {rec['bond_lanes']:>2} "
                       f"{rec['step_s'] * 1e3:9.4f} ms/step {rec['bond_updates_per_s'] / 1e9:8.2f} G bond/s", flush=True)

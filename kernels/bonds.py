@@ -40,11 +40,12 @@ from .types import BROKEN_BELOW, BROKEN_STRETCH, ModelArrays, StateArrays, held_
 # Slots a thread loads before it evaluates any of them: independent gathers in flight hide
 # their latency (on an H100, 2 lifted a 1e7-point block from 106 to 147 G bond updates/s).
 UNROLL = 2
-# Registers a thread of the float32 kernel on CUDA: the compiler takes 69, which leaves room
-# for 3 blocks of 256 threads a multiprocessor; 64 fits 4 (H100, 1e7-point block: 155.4 ->
-# 180.4 G bond updates/s explicit, 161.7 -> 191.6 stencil; the ice case the same; fewer
-# registers spill: docs/performance.md). float64 keeps the compiler's choice (not measured).
-CUDA_REGISTERS_FLOAT32 = 64
+# Registers a thread of the kernel on CUDA: in float32 the compiler takes 69, which leaves room
+# for 3 blocks of 256 threads a multiprocessor, and 64 fits 4 (H100, 1e7-point block: 155.4 ->
+# 180.4 G bond updates/s explicit, 161.7 -> 191.6 stencil; the ice case the same). In float64
+# 80 was the fastest of 64-96 (1e7: 84.5 -> 88.5 G explicit, 87.9 -> 104.6 stencil; the ice case
+# 0.0501 -> 0.0418 ms a step). Fewer registers spill: docs/performance.md.
+CUDA_REGISTERS = {"float32": 64, "float64": 80}
 
 
 @functools.cache
@@ -292,7 +293,7 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
                                corrected=m.bond_factor is not None, stencil=m.stencil is not None,
                                tail=tail is not None, fast_math=plan.fast_math,
                                references=takes_reference_table(m),
-                               max_registers=CUDA_REGISTERS_FLOAT32 if m.scalar is wp.float32 else 0)
+                               max_registers=CUDA_REGISTERS["float32" if m.scalar is wp.float32 else "float64"])
     if tail is not None and not takes_tail(plan):
         raise ValueError("the structures' update can end only a bond-force step of one launch")
     dt_s, every = tail or (0.0, 1)
