@@ -221,3 +221,21 @@ def test_an_undeformed_body_feels_no_force(device, evaluation, layout, table, mo
     eval_bond_forces(sim.model, sim.state, sim.solver.plan)
     assert sim.solver.plan.evaluation == evaluation
     assert not np.any(sim.state.acceleration()) and sim.state.broken_count.numpy().sum() == 0
+
+
+def test_auto_takes_the_stencil_first_on_cuda_for_bodies_of_one_thread_a_point(device):
+    """'auto' on CUDA: the stencil alone for a body of at least 2^18 points, whose steps it made
+    faster on the H100 (docs/performance.md); the explicit layout first below that and on the CPU."""
+    import warp_pd.memory as memory
+    from warp_pd.launch_plan import CUDA_THREADS_WANTED, choose_bond_lanes
+
+    n = CUDA_THREADS_WANTED
+    assert memory.auto_layouts(n, True) == ["stencil"]
+    assert memory.auto_layouts(n - 1, True) == ["explicit", "stencil"]
+    assert memory.auto_layouts(10**8, False) == ["explicit", "stencil"]
+    if device != "cpu":
+        # the rule's size is the lanes' own: from it on, one thread a point
+        assert choose_bond_lanes(0, n, 122, device) == 1 and choose_bond_lanes(0, n // 2, 122, device) == 2
+        cfg = make_scenario(body={"points": [64, 64, 64]})
+        assert build_model(cfg, device).bond_layout == "stencil"
+        assert build_model(make_scenario(body={"points": [64, 64, 63]}), device).bond_layout == "explicit"

@@ -11,6 +11,7 @@ import warp as wp
 from .config import Scenario
 from .errors import WarpPdError
 from .kernels.cell_buckets import default_buckets
+from .launch_plan import CUDA_THREADS_WANTED
 from .surface import bulk_offsets
 
 # Bytes per point: x0, u, v (3 x 4 B each at fp32, 8 B at fp64), the lanes' accelerations
@@ -57,15 +58,26 @@ def contact_bytes(config: Scenario, n: int) -> int:
     return n * (8 * capacity + 4 + 12 + (24 if wide else 12)) + buckets * (4 + 4 * capacity)
 
 
+def auto_layouts(n_points: int, is_cuda: bool) -> list[str]:
+    """The layouts 'auto' tries, the faster first. On CUDA a body of one thread a point
+    (launch_plan.CUDA_THREADS_WANTED points or more) takes only the stencil, which needs less
+    memory too: on the H100 its steps were 4-6% faster in float32 and 10-16% in float64 on the
+    1e6- and 1e7-point blocks. Elsewhere the explicit layout first: 3% faster in the float32 ice
+    case (24,300 points, 4 lanes), and on the CPU the two give the same bits, the explicit the
+    faster (docs/performance.md)."""
+    if is_cuda and n_points >= CUDA_THREADS_WANTED:
+        return ["stencil"]
+    return ["explicit", "stencil"]
+
+
 def choose_layout(config: Scenario, device: str) -> str:
-    """numerics.bond_layout, with 'auto' resolved: the explicit layout (measured the faster on
-    the CPU and on the H100, docs/performance.md) where it fits the device, else the stencil, which needs
-    8 B less per bond at its peak and keeps no partners while it steps. Refuses a model that
-    fits in neither."""
+    """numerics.bond_layout, with 'auto' resolved (`auto_layouts`): the first of its layouts
+    that fits the device; the stencil needs 8 B less per bond at its peak and keeps no partners
+    while it steps. Refuses a model that fits in neither."""
     asked = config.numerics.bond_layout
     free = free_bytes(device)
     usable = None if free is None else SHARE_OF_FREE * free
-    layouts = ["explicit", "stencil"] if asked == "auto" else [asked]
+    layouts = auto_layouts(int(np.prod(config.body.shape)), _is_cuda(device)) if asked == "auto" else [asked]
     for layout in layouts:
         if usable is None or estimate_bytes(config, layout) <= usable:
             return layout
@@ -75,6 +87,13 @@ def choose_layout(config: Scenario, device: str) -> str:
     raise WarpPdError(f"{config.body.name}: {n:,} points with {family_size(config.body.horizon_ratio)} bonds each "
                       f"need about {need / 1e9:,.2f} GB; {device} has {free / 1e9:,.2f} GB free. Use a coarser "
                       f"spacing, a smaller horizon_ratio, float32{hint}, or a larger device")
+
+
+def _is_cuda(device: str) -> bool:
+    try:
+        return wp.get_device(device).is_cuda
+    except (RuntimeError, ValueError):
+        return False
 
 
 def free_bytes(device: str) -> int | None:
