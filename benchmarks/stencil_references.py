@@ -49,6 +49,7 @@ for n in (int(s) for s in args.sizes.split(",")):
                 config = (ice_scenario(args.precision, lanes, layout=layout, fast_math=args.fast_math) if n == 0 else
                           block_scenario(n, args.precision, lanes, layout=layout, fast_math=args.fast_math))
                 rec = bench_case("ice_column" if n == 0 else f"block-{n:.0e}", config, args.device, args.min_time)
-                print(f"round {round_ + 1} {rec['case']:<12} {name:<20} unroll {unroll} cap {cap:>2} lanes {rec['bond_lanes']:>2} "
+                print(f"round {round_ + 1} {rec['case']:<12} {name:<20} unroll {unroll} cap {cap:>2} "
+                      f"lanes {rec['bond_lanes']:>2} "
                       f"{rec['step_s'] * 1e3:9.4f} ms/step {rec['bond_updates_per_s'] / 1e9:8.2f} G bond/s", flush=True)
 bonds.bond_force_kernel = shipped

@@ -71,8 +71,8 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     scalars = wp.types.vector(unroll, scalar)
     vectors = wp.types.matrix((unroll, 3), scalar)
     # the inner loop's loads and stores, without Warp's negative-index wrap (kernels/addressing.py)
-    load_vec3, load_vec4, load_int, load_row = point_load(vec3), point_load(vec4), point_load(wp.int32), point_load(wp.int16)
-    load_offset = point_load(wp.vec4i)
+    load_vec3, load_vec4, load_offset = point_load(vec3), point_load(vec4), point_load(wp.vec4i)
+    load_int, load_row = point_load(wp.int32), point_load(wp.int16)
     load_stretch, store_stretch = slot_load(scalar), slot_store(scalar)
     load_flag, store_flag, load_partner = slot_load(wp.uint8), slot_store(wp.uint8), slot_load(wp.int32)
 
