@@ -45,7 +45,7 @@ UNROLL = 2
 # 180.4 G bond updates/s explicit, 161.7 -> 191.6 stencil; the ice case the same). In float64
 # 80 was the fastest of 64-96 (1e7: 84.5 -> 88.5 G explicit, 87.9 -> 104.6 stencil; the ice case
 # 0.0501 -> 0.0418 ms a step). Fewer registers spill: docs/performance.md.
-CUDA_REGISTERS = {"float32": 64, "float64": 80}
+CUDA_REGISTERS = {wp.float32: 64, wp.float64: 80}
 
 
 @functools.cache
@@ -293,7 +293,7 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
                                corrected=m.bond_factor is not None, stencil=m.stencil is not None,
                                tail=tail is not None, fast_math=plan.fast_math,
                                references=takes_reference_table(m),
-                               max_registers=CUDA_REGISTERS["float32" if m.scalar is wp.float32 else "float64"])
+                               max_registers=CUDA_REGISTERS[m.scalar])
     if tail is not None and not takes_tail(plan):
         raise ValueError("the structures' update can end only a bond-force step of one launch")
     dt_s, every = tail or (0.0, 1)

@@ -56,7 +56,8 @@ def far_slots(a: wp.array2d(dtype=wp.uint8), first_point: wp.int32, seen: wp.arr
 
 def test_slots_past_2_to_the_31_bytes(device):
     """128 slots x (2^24 + 2) points of uint8: the last points' last slot lies past byte 2^31 in
-    either memory order, so b * stride0 + i * stride1 must be a 64-bit sum of 64-bit products."""
+    either memory order, where a signed 32-bit offset would wrap (beyond 2^32, which would take
+    an array of over 4 GB, the products are 64-bit by construction: kernels/addressing.py)."""
     max_bonds, n = 128, 2**24 + 2
     a = new_slot_array(max_bonds, n, wp.uint8, device, fill=0)
     seen = wp.zeros(2, dtype=wp.int32, device=device)

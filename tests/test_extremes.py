@@ -127,7 +127,7 @@ def test_the_integrator_flags_a_displacement_that_is_not_finite(device, precisio
 
     sim = Sim(make_scenario(numerics={"precision": precision}), device)
     model, state = sim.model, sim.state
-    dtype = np.float32 if precision == "float32" else np.float64
+    dtype = np.dtype(precision)
     u = np.zeros((model.n_points, 3), dtype=dtype)
     u[1, 2] = np.finfo(dtype).max  # finite: no flag
     u[2, 0] = -np.finfo(dtype).max

@@ -124,7 +124,7 @@ def build_stencil(shape, origin_m, dx_m: float, horizon_ratio: float, tolerance:
         # the same float64 expression as lattice_points, so the rounded values are x0's own
         coords[start:start + dims[p], axis] = np.asarray(origin_m)[axis] + (np.arange(dims[p]) + 0.5) * dx_m
         start += dims[p]
-    np_scalar = np.float32 if scalar is wp.float32 else np.float64
+    np_scalar = wp.dtype_to_numpy(scalar)
     steps = np.zeros((S, 3), dtype=np.int64)
     steps[:, list(order)] = d  # index axis p is physical axis order[p]
     references = lattice_bond_vectors(steps, dx_m).astype(np_scalar)
