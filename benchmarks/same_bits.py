@@ -1,6 +1,6 @@
 """Run short pieces of every built-in scenario, or compare two such sets bit for bit.
 
-    python benchmarks/same_bits.py run DIR [--device cpu]
+    python benchmarks/same_bits.py run DIR [--device cpu] [--set KEY=VALUE ...]
     python benchmarks/same_bits.py compare DIR_A DIR_B
 
 `run` writes DIR/<scenario>/ with results.h5, summary.json, the final checkpoint and the VTK
@@ -29,12 +29,13 @@ VOLATILE = {"wall_s", "run_dir", "neighbor_build_s", "started_at", "finished_at"
             "warp_pd_version"}
 
 
-def run(out: Path, device: str) -> None:
+def run(out: Path, device: str, overrides: list[str]) -> None:
     from warp_pd.config import load_scenario
     from warp_pd.runner import RunOptions, run_scenario, with_duration
 
     for name, duration in DURATIONS_S.items():
-        loaded = with_duration(load_scenario(name, ["output.snapshot_interval_s=%r" % (duration / 2)]), duration)
+        overrides_here = ["output.snapshot_interval_s=%r" % (duration / 2), *overrides]
+        loaded = with_duration(load_scenario(name, overrides_here), duration)
         run_scenario(loaded, RunOptions(device=device, out_dir=out / name, quiet=True, checkpoint_every_s=1e-9))
         print(f"{name}: done", file=sys.stderr)
 
@@ -89,12 +90,14 @@ def main() -> int:
     r = sub.add_parser("run")
     r.add_argument("out", type=Path)
     r.add_argument("--device", default="cpu")
+    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="a scenario override for every scenario, e.g. numerics.bond_evaluation='\"directed\"'")
     c = sub.add_parser("compare")
     c.add_argument("a", type=Path)
     c.add_argument("b", type=Path)
     args = ap.parse_args()
     if args.cmd == "run":
-        run(args.out, args.device)
+        run(args.out, args.device, args.set)
         return 0
     return compare(args.a, args.b)
 

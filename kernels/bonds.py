@@ -198,13 +198,20 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                         r = wp.length(y)
                         # the table's r0 need not be |xi| as rounded here: (r^2 - r0^2) / (r0 (r + r0)),
                         # r^2 - r0^2 = eta . (xi + y), is exactly 0 at rest (and has no cancellation)
-                        s = wp.dot(eta, xi + y) / (r0 * (r + r0))
+                        s = wp.dot(eta, xi + y)
+                        if s != scalar(0.0):  # 0 / x is the numerator itself (see below)
+                            s = s / (r0 * (r + r0))
                     else:
                         xi = x_j[q] - xi_i
                         r0 = wp.length(xi)
                         y = xi + eta
                         r = wp.length(y)
-                        s = (r - r0) / r0
+                        # A bond at rest (r = r0: every bond of an undisturbed body) has 0 / r0 = 0,
+                        # which CUDA's exactly rounded division sends through its slow path; taken
+                        # as the numerator itself, the same bits.
+                        s = r - r0
+                        if s != scalar(0.0):
+                            s = s / r0
                     broke = False
                     elastic = s
                     if pushes_only[q] != 0:
@@ -239,8 +246,9 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                             c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
                         if wp.static(corrected):
                             c = c * load_stretch(bond_factor, b, i)  # surface correction (kernels/surface.py)
-                        if r > scalar(0.0):
-                            f += (c * elastic * volume / r) * y
+                        pull = c * elastic * volume
+                        if r > scalar(0.0) and pull != scalar(0.0):  # a zero adds +-0: f stays the same bits
+                            f += (pull / r) * y
             k += unroll * lanes
         acc[lane * (acc.shape[0] / lanes) + i] = f * inv_density
         if wp.static(damage):
