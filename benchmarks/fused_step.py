@@ -1,8 +1,8 @@
-"""The step fused (the structures' update at the end of the bond-force launch, the integrator
-and the relocation contact in one kernel: two kernels on CUDA), with the update apart, and as
-four launches, rounds interleaved in one process: ms per step and kernels per step of the
-captured graph, for the ice case and lattice blocks. (The default step is the second:
-warp_pd/solver.py, `update_in_bond_launch`.)
+"""Where the structures' update runs (warp_pd/solver.py, `update`): beside the bonds in a warp
+of the bond-force launch (the default on CUDA), at the end of that launch in its last thread,
+or apart in a launch of its own, each with the integrator and the relocation contact in one
+kernel; and the step as four launches. Rounds interleaved in one process: ms per step and
+kernels per step of the captured graph, for the ice case and lattice blocks.
 
     python benchmarks/fused_step.py --device cuda --sizes 1000000 --sizes 10000000 --rounds 3
 """
@@ -24,8 +24,9 @@ ap.add_argument("--sizes", type=int, action="append", default=[], help="block si
 ap.add_argument("--rounds", type=int, default=3)
 ap.add_argument("--min-time", type=float, default=0.5, help="least wall time of each timing [s]")
 args = ap.parse_args()
-# variant -> (fused, update at the end of the bond-force launch)
-VARIANTS = {"fused": (True, True), "update apart": (True, False), "four launches": (False, False)}
+# variant -> (fused, where the structures' update runs)
+VARIANTS = {"update beside": (True, "beside"), "update last": (True, "last"), "update apart": (True, "apart"),
+            "four launches": (False, "apart")}
 
 cases = {"ice_column": ice_scenario("float32")}
 cases.update({f"block {n:.0e}": block_scenario(n, "float32") for n in args.sizes})
@@ -36,9 +37,8 @@ rows = {}
 for case, cfg in cases.items():
     model = build_model(cfg, args.device)
     for _ in range(args.rounds):
-        for variant, (fused, tail) in VARIANTS.items():
-            with Solver(model, cfg.numerics, cfg.output.series_every_steps, fused=fused,
-                        update_in_bond_launch=tail) as solver:
+        for variant, (fused, update) in VARIANTS.items():
+            with Solver(model, cfg.numerics, cfg.output.series_every_steps, fused=fused, update=update) as solver:
                 state = solver.new_state(history_rows=200)
                 _precompress(model, state)
                 stepper = Stepper(solver, state, cfg.time.dt_s, block)

@@ -46,15 +46,21 @@ UNROLL = 2
 # 80 was the fastest of 64-96 (1e7: 84.5 -> 88.5 G explicit, 87.9 -> 104.6 stencil; the ice case
 # 0.0501 -> 0.0418 ms a step). Fewer registers spill: docs/performance.md.
 CUDA_REGISTERS = {wp.float32: 64, wp.float64: 80}
+# Threads that lead a launch with the structures' update beside the bonds: one warp.
+BESIDE_THREADS = 32
 
 
 @functools.cache
 def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, breaks_in_compression: bool,
                       protected_points: bool, unroll: int = UNROLL,
                       capped: bool = False, corrected: bool = False, stencil: bool = False, tail: bool = False,
-                      fast_math: bool = False, references: bool = False, max_registers: int = 0):
+                      fast_math: bool = False, references: bool = False, max_registers: int = 0,
+                      beside: bool = False):
     """With `tail`, the thread that finishes last then runs the structures' update
-    (kernels/structure.py), which needs the whole launch's broken-bond counts: one launch.
+    (kernels/structure.py), which needs the whole launch's broken-bond counts: one launch. With
+    `beside`, the launch's first warp runs that update instead, alongside the bonds, leaving the
+    row's counts to the point update (`advance_func(counts=False)`): its threads from
+    BESIDE_THREADS on take the bonds.
     `fast_math` compiles it with approximate square roots and divisions (CUDA). With
     `references` (stencil only), xi and |xi| come from the stencil's table per offset
     (warp_pd/stencil.py): no positions loaded, one square root a bond instead of two.
@@ -63,7 +69,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     references = references and stencil
     vec3 = vec3_of(scalar)
     vec4 = wp.types.vector(4, scalar)
-    advance_structures = advance_func(scalar)
+    advance_structures = advance_func(scalar, counts=not beside)
     cell_position = position_func(vec3)
     in_stretch = plastic and damage  # broken bonds marked in the plastic stretch, no flag array
     capped = capped and damage  # broken bonds still push in compression (material.broken_bond_compression)
@@ -116,6 +122,12 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         threads: wp.int32,
     ):
         t = wp.tid()
+        if wp.static(beside):
+            if t < BESIDE_THREADS:  # a warp of its own, so that no bond thread waits on it
+                if t == 0:
+                    advance_structures(structures, u, dt64, every, 1)
+                return
+            t -= BESIDE_THREADS
         lane = t / points_here  # consecutive threads: consecutive points, one lane
         i = t - lane * points_here + first_point
         xi_i = vec3()
@@ -278,10 +290,12 @@ def takes_tail(plan: LaunchPlan) -> bool:
 
 
 def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
-                     tail: tuple[float, int] | None = None) -> None:
+                     update: tuple[float, int] | None = None, beside: bool = False) -> None:
     """acc <- sum_j f(eta, xi) V_j / rho for every point, in `plan.lanes` partial sums;
-    breaks and yields bonds in place. With `tail` = (dt [s], every), where `takes_tail`,
-    the same launch then commits the structures' update (kernels/structure.py: advance).
+    breaks and yields bonds in place. With `update` = (dt [s], every), where `takes_tail`,
+    the same launch commits the structures' update (kernels/structure.py: advance): in its
+    last thread to finish, or, `beside`, in a warp of its own alongside the bonds, without the
+    row's counts (kernels/structure.py: record_counts_of_last_step).
 
     On the CPU, Warp runs a launch on one thread but releases the GIL meanwhile. By default
     each bond is evaluated once, in bands of points shared by the threads (kernels/pairs.py);
@@ -299,13 +313,14 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
     kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
                                m.unbreakable is not None, capped=m.broken_bonds_push,
                                corrected=m.bond_factor is not None, stencil=m.stencil is not None,
-                               tail=tail is not None, fast_math=plan.fast_math,
+                               tail=update is not None and not beside, fast_math=plan.fast_math,
                                references=takes_reference_table(m),
-                               max_registers=CUDA_REGISTERS[m.scalar])
-    if tail is not None and not takes_tail(plan):
-        raise ValueError("the structures' update can end only a bond-force step of one launch")
-    dt_s, every = tail or (0.0, 1)
-    structures = structures_of(m, state) if tail is not None else _NO_STRUCTURES
+                               max_registers=CUDA_REGISTERS[m.scalar], beside=update is not None and beside)
+    if update is not None and not takes_tail(plan):
+        raise ValueError("the structures' update can run only in a bond-force step of one launch")
+    dt_s, every = update or (0.0, 1)
+    structures = structures_of(m, state) if update is not None else _NO_STRUCTURES
+    leading = BESIDE_THREADS if update is not None and beside else 0
     inputs = [m.x0, state.u, m.partner_input, m.bond_count, *m.layout_inputs, m.reference_input, state.bond_alive,
               state.plastic_stretch, m.unbreakable, m.bond_factor, m.c0, m.inv_delta2, m.volume_m3,
               1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield, m.s_cap]
@@ -315,7 +330,7 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
     def launch_range(part):
         lo, hi = bounds[part], bounds[part + 1]
         threads = (hi - lo) * plan.lanes
-        launch(kernel, threads, inputs + [lo, hi - lo, plan.lanes, part],
+        launch(kernel, leading + threads, inputs + [lo, hi - lo, plan.lanes, part],
                outputs + [structures, float(dt_s), int(every), threads], m.device, state)
 
     launch_together(plan.pool, launch_range, range(len(bounds) - 1))

@@ -17,7 +17,10 @@ import warp as wp
 
 from .contact import relocation_func
 from .launch import launch
+from .structure import Structures, record_counts_of_last_step, structures_of
 from .types import ModelArrays, StateArrays, vec3_of
+
+_NO_STRUCTURES = Structures()  # the argument of a launch that writes no counts (never read)
 
 
 @functools.cache
@@ -60,9 +63,10 @@ def integration_func(scalar, has_bc: bool):
 
 
 @functools.cache
-def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool):
+def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool, counts: bool = False):
     """Per point: the leapfrog update (`integrates`), then the relocation out of the cylinders
-    (`relocates`)."""
+    (`relocates`); with `counts`, thread 0 writes the last row's broken bonds and damage, where
+    the structures' update ran beside the bond forces (kernels/structure.py)."""
     vec3 = vec3_of(scalar)
     integrate_point = integration_func(scalar, has_bc)
     relocate_point = relocation_func(scalar, has_bc)
@@ -87,8 +91,13 @@ def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool)
         nonfinite: wp.array(dtype=wp.int32),
         push: wp.array(dtype=wp.int64),
         contacts: wp.array(dtype=wp.int32),
+        structures: Structures,
+        every: wp.int32,
     ):
         i = wp.tid()
+        if wp.static(counts):
+            if i == 0:
+                record_counts_of_last_step(structures, every)
         if wp.static(integrates):
             integrate_point(i, u, v, acc, bc_index, bc_velocity, bc_mask, lanes, dt, nonfinite)
         if wp.static(relocates):
@@ -99,19 +108,24 @@ def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool)
 
 
 def _update_points(model: ModelArrays, state: StateArrays, lanes: int, dt_s: float, integrates: bool,
-                   relocates: bool) -> None:
+                   relocates: bool, counts_every: int | None = None) -> None:
     c = model.cylinders
-    launch(point_update_kernel(model.scalar, model.bc_index is not None, integrates, relocates), model.n_points,
+    counts = counts_every is not None
+    kernel = point_update_kernel(model.scalar, model.bc_index is not None, integrates, relocates, counts)
+    launch(kernel, model.n_points,
            [state.u, state.v, state.acc, model.bc_index, model.bc_velocity, model.bc_mask, int(lanes), float(dt_s),
             model.x0, state.cylinder_center, c.axis, c.radius, model.point_mass_kg, float(dt_s),
             1.0 / model.push_quantum_kg_m],
-           [state.nonfinite, state.cylinder_push, state.contacts], model.device, state)
+           [state.nonfinite, state.cylinder_push, state.contacts,
+            structures_of(model, state) if counts else _NO_STRUCTURES, int(counts_every or 1)], model.device, state)
 
 
-def integrate(model: ModelArrays, state: StateArrays, lanes: int, dt_s: float, relocate: bool = False) -> None:
+def integrate(model: ModelArrays, state: StateArrays, lanes: int, dt_s: float, relocate: bool = False,
+              counts_every: int | None = None) -> None:
     """v(n+1/2), u(n+1) from a(n), held in `lanes` partial sums per point; with `relocate` (and
-    cylinders) each point then relocated out of them in the same kernel."""
-    _update_points(model, state, lanes, dt_s, True, relocate and model.cylinders.count > 0)
+    cylinders) each point then relocated out of them in the same kernel; with `counts_every`
+    (the series' interval [steps]), the row's counts the structures' update left out."""
+    _update_points(model, state, lanes, dt_s, True, relocate and model.cylinders.count > 0, counts_every)
 
 
 def relocate_into_cylinders(model: ModelArrays, state: StateArrays, dt_s: float) -> None:

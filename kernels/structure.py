@@ -95,9 +95,34 @@ class Structures:
     finished: wp.array(dtype=wp.int32)  # [1], threads of a launch with the update as its tail done (kernels/finish.py)
 
 
+@wp.func
+def record_counts(s: Structures, row: int):
+    """Row `row`'s broken bonds and mean damage, from the bond-force launch's counters."""
+    broken = wp.int64(0)
+    damage = wp.int64(0)
+    for p in range(s.broken_total.shape[0]):  # one slot per bond-force partition
+        # read as atomics: at the end of the bond-force launch, its other threads' atomic
+        # adds are complete in device memory, never in a cache of this thread's own
+        broken += wp.atomic_add(s.broken_total, p, wp.int64(0))
+        damage += wp.atomic_add(s.damage_sum, p, wp.int64(0))
+    s.history[row, wp.static(R.BROKEN)] = wp.float64(broken) * wp.float64(0.5)
+    s.history[row, wp.static(R.DAMAGE)] = wp.float64(damage) / (wp.float64(DAMAGE_ONE) * wp.float64(s.n_points))
+
+
+@wp.func
+def record_counts_of_last_step(s: Structures, every: wp.int32):
+    """After an update that left the counts out (`advance_func(counts=False)`) and the bond-force
+    launch it ran beside: the counts of the step it advanced from, n = step - 1, if n has a row."""
+    n = s.step[0] - 1
+    if n % every == 0:
+        record_counts(s, (n / every) % s.history.shape[0])
+
+
 @functools.cache
-def advance_func(scalar):
-    """The update as a function, for its own one-thread kernel or the tail of another kernel."""
+def advance_func(scalar, counts: bool = True):
+    """The update as a function, for its own one-thread kernel or the tail of another kernel.
+    Without `counts`, row n's broken bonds and damage are left to `record_counts_of_last_step`:
+    for an update that runs beside the bond-force launch, before its counts are complete."""
     vec3 = vec3_of(scalar)
 
     @wp.func
@@ -130,15 +155,8 @@ def advance_func(scalar):
             history[row, wp.static(R.U)] = u_now
             history[row, wp.static(R.V)] = v_now
             history[row, wp.static(R.A)] = a_now
-            broken = wp.int64(0)
-            damage = wp.int64(0)
-            for p in range(s.broken_total.shape[0]):  # one slot per bond-force partition
-                # read as atomics: at the end of the bond-force launch, its other threads' atomic
-                # adds are complete in device memory, never in a cache of this thread's own
-                broken += wp.atomic_add(s.broken_total, p, wp.int64(0))
-                damage += wp.atomic_add(s.damage_sum, p, wp.int64(0))
-            history[row, wp.static(R.BROKEN)] = wp.float64(broken) * wp.float64(0.5)
-            history[row, wp.static(R.DAMAGE)] = wp.float64(damage) / (wp.float64(DAMAGE_ONE) * wp.float64(s.n_points))
+            if wp.static(counts):
+                record_counts(s, row)
             for b in range(n_cylinders):  # RowLayout.force, .contacts, .probe
                 history[row, wp.static(R.FIXED) + b] = wp.dot(fixed_force(s.cylinder_push, b, force_scale),
                                                               s.load_direction[b])

@@ -48,15 +48,18 @@ def test_relocation_and_momentum_force(device, axis):
 
 
 @pytest.mark.parametrize("short_range", [False, True])
-def test_fused_step_gives_the_separate_kernels_series(device, short_range):
-    """Fused, with the structures' update asked to run at the end of the bond-force launch (its
-    last thread to finish, kernels/finish.py; off by default) and each point integrated and
-    relocated in one kernel: two
-    kernels a step on CUDA, counted in the captured graph (three more with the short-range
-    contact), against four launched apart. Both do each value's arithmetic in the same order: the
-    same series, bit for bit on the CPU (on CUDA to round-off of float32: 1e-6 of the largest
-    value, should the compiler fuse across a former boundary). The CPU takes the directed
-    kernel, its bond forces one launch for so small a body."""
+@pytest.mark.parametrize("update", ["beside", "last"])
+def test_fused_step_gives_the_separate_kernels_series(device, short_range, update):
+    """Fused, with the structures' update in the bond-force launch, in a warp of its own beside
+    the bonds (the CUDA default; the row's counts then written by the point update) or by its
+    last thread to finish (kernels/finish.py; off by default), and each point integrated and
+    relocated in one kernel: two kernels a step on CUDA, counted in the captured graph (three
+    more with the short-range contact), against four launched apart. All do each value's
+    arithmetic in the same order: the same series, bit for bit on the CPU, and on CUDA beside
+    the bonds (its bond and point kernels are those of the separate update, each with a branch
+    more); at the end of the launch, on CUDA to round-off of float32 (1e-6 of the largest value),
+    should the compiler fuse across a former boundary. The CPU takes the directed kernel, its
+    bond forces one launch for so small a body."""
     from warp_pd.kernels.structure import RowLayout
     from warp_pd.solver import Solver, Stepper
 
@@ -69,29 +72,32 @@ def test_fused_step_gives_the_separate_kernels_series(device, short_range):
         contact={"short_range": short_range})
     sim = Sim(cfg, device)
     runs = []
-    for fused in (True, False):
-        with Solver(sim.model, cfg.numerics, 1, fused=fused, update_in_bond_launch=fused) as solver:
+    for fused, where in ((True, update), (True, "apart"), (False, "apart")):
+        with Solver(sim.model, cfg.numerics, 1, fused=fused, update=where) as solver:
             state = solver.new_state(history_rows=300)
             stepper = Stepper(solver, state, cfg.time.dt_s, block=100)
             stepper.run(300)
             if not short_range:  # (short-range contact on CUDA: tests/test_short_range.py, the graph)
                 assert stepper.use_graph == (device != "cpu")
             if stepper.use_graph:
-                # bond forces [+ update], point update [+ relocation apart]; the short-range contact
-                # adds its forces, its skin check and Warp's one-thread kernel that sets the
-                # condition of the list's rebuild (a conditional node, not counted)
-                per_step = (2 if fused else 4) + (3 if short_range else 0)
+                # bond forces [+ update], [update], point update [+ relocation apart]; the
+                # short-range contact adds its forces, its skin check and Warp's one-thread kernel
+                # that sets the condition of the list's rebuild (a conditional node, not counted)
+                per_step = (2 if where != "apart" else 3 if fused else 4) + (3 if short_range else 0)
                 assert stepper.kernels_per_step() in (None, per_step)  # None: no driver to count them
             runs.append((state.history.numpy().copy(), state.u.numpy().copy(), state.broken_total.numpy().sum(),
                          int(state.step.numpy()[0])))
-    (h1, u1, b1, n1), (h2, u2, b2, n2) = runs
+    (h1, u1, b1, n1), (h2, u2, b2, n2), (h4, u4, b4, n4) = runs
     force, oscillator = h1[:, RowLayout(1, 0).force(0)], h1[:, RowLayout.U]
     assert np.abs(force).max() > 0 and np.abs(oscillator).max() > 0 and b1 > 0  # pushed, moved, broke bonds
-    assert n1 == n2 == 300 and np.array_equal(h1[:, RowLayout.TIME], np.arange(300) * cfg.time.dt_s)
-    if device == "cpu":
+    assert np.abs(h1[:, RowLayout.BROKEN]).max() > 0 and np.abs(h1[:, RowLayout.DAMAGE]).max() > 0  # the counts
+    assert n1 == n2 == n4 == 300 and np.array_equal(h1[:, RowLayout.TIME], np.arange(300) * cfg.time.dt_s)
+    if device == "cpu" or update == "beside":
         assert np.array_equal(h1, h2) and np.array_equal(u1, u2) and b1 == b2
+    if device == "cpu":
+        assert np.array_equal(h1, h4) and np.array_equal(u1, u4) and b1 == b4
     else:
-        assert np.abs(h1 - h2).max() <= 1e-6 * np.abs(h1).max() and np.abs(u1 - u2).max() <= 1e-6 * np.abs(u1).max()
+        assert np.abs(h1 - h4).max() <= 1e-6 * np.abs(h1).max() and np.abs(u1 - u4).max() <= 1e-6 * np.abs(u1).max()
 
 
 def test_the_update_cannot_end_bond_forces_of_several_launches():
@@ -100,7 +106,11 @@ def test_the_update_cannot_end_bond_forces_of_several_launches():
 
     sim = Sim(make_scenario(body={"points": [10, 6, 3]}), "cpu")
     with pytest.raises(ValueError, match="one launch"):
-        Solver(sim.model, sim.config.numerics, update_in_bond_launch=True)
+        Solver(sim.model, sim.config.numerics, update="last")
+    with pytest.raises(ValueError, match="one launch"):
+        Solver(sim.model, sim.config.numerics, update="beside")
+    with pytest.raises(ValueError, match="update must be one of"):
+        Solver(sim.model, sim.config.numerics, update="first")
     Solver(sim.model, sim.config.numerics).close()  # the default asks nothing of the plan
 
 

@@ -44,26 +44,35 @@ class Solver:
     extra columns of each row on the device; `fused` False launches the integrator and the
     relocation contact apart (the same arithmetic: for comparing).
 
-    Fused, a step on CUDA is three kernels: the bond forces, the structures' update, each point
-    integrated and relocated out of the cylinders. With `update_in_bond_launch` the update runs
-    at the end of the bond-force launch instead, in its last thread to finish (kernels/finish.py:
-    two kernels a step); off by default, since the H100 ran it slower (docs/performance.md), and
-    possible only where the bond forces are one launch (not the CPU's bands) and no output fills
-    columns of the row in between.
+    `update`, where the structures' update (the oscillator, the series row, the cylinders' next
+    positions) runs: 'apart', its own one-thread launch after the bond forces; 'beside', one warp
+    of the bond-force launch, alongside the bonds (it needs nothing of theirs but the row's
+    broken-bond and damage counts, which the point update then writes); 'last', the end of the
+    bond-force launch, in its last thread to finish (kernels/finish.py); 'auto', 'beside' on CUDA
+    where it can run, else 'apart'. 'beside' and 'last' need a fused step whose bond forces are
+    one launch (not the CPU's bands) and no output filling columns of the row in between. Fused, a
+    CUDA step is then two kernels (three 'apart'): the bond forces, each point integrated and
+    relocated out of the cylinders. Each choice does the same arithmetic in the same order.
     """
 
+    UPDATES = ("auto", "apart", "beside", "last")
+
     def __init__(self, model: Model, numerics: Numerics | None = None, record_every: int = 1,
-                 device_columns: Sequence[DeviceColumns] = (), fused: bool = True,
-                 update_in_bond_launch: bool = False):
+                 device_columns: Sequence[DeviceColumns] = (), fused: bool = True, update: str = "auto"):
+        if update not in self.UPDATES:
+            raise ValueError(f"update must be one of {', '.join(self.UPDATES)}, not {update!r}")
         self.model = model
         self.fused = fused  # integrator and relocation contact in one kernel (kernels/integrate.py)
         self.plan: LaunchPlan = plan_launches(model, numerics or Numerics())
         weakref.finalize(self, self.plan.close)  # the pool goes with the solver even without close()
-        if update_in_bond_launch and not (fused and takes_tail(self.plan) and not device_columns):
+        in_bond_launch = fused and takes_tail(self.plan) and not device_columns
+        if update == "auto":
+            update = "beside" if in_bond_launch and wp.get_device(model.device).is_cuda else "apart"
+        elif update != "apart" and not in_bond_launch:
             self.plan.close()
-            raise ValueError("the structures' update can end the bond-force launch only in a fused step whose "
+            raise ValueError("the structures' update can run in the bond-force launch only in a fused step whose "
                              "bond forces are one launch, with no output filling row columns in between")
-        self.update_in_bond_launch = update_in_bond_launch
+        self.update = update
         self.record_every = record_every
         self.device_columns = list(device_columns)
         for output in self.device_columns:
@@ -81,7 +90,8 @@ class Solver:
         m = self.model
         self._forces_and_row(state, dt_s, commit=True)
         if self.fused:
-            integrate(m, state, self.plan.lanes, dt_s, relocate=True)  # v(n+1/2), u(n+1); contact: F(n+1)
+            counts_every = self.record_every if self.update == "beside" else None  # row n's counts
+            integrate(m, state, self.plan.lanes, dt_s, relocate=True, counts_every=counts_every)  # u(n+1); F(n+1)
         else:
             integrate(m, state, self.plan.lanes, dt_s)  # v(n+1/2), u(n+1)
             relocate_into_cylinders(m, state, dt_s)  # contact at t(n+1): F(n+1)
@@ -102,13 +112,14 @@ class Solver:
         contact = m.short_range is not None
         if contact:
             update_pair_list(m, state)  # only where a point has moved half the skin since the last build
-        tail = (dt_s, self.record_every) if commit and self.update_in_bond_launch else None
-        eval_bond_forces(m, state, plan, tail)  # a(n) from u(n); bonds break and yield; with tail, as below
+        in_launch = commit and self.update != "apart"
+        update = (dt_s, self.record_every) if in_launch else None
+        eval_bond_forces(m, state, plan, update, beside=self.update == "beside")  # a(n) from u(n); breaks, yields
         if contact:
             eval_contact_forces(m, state, plan, dt_s)  # a(n) += contact between points without a bond
         for output, first in zip(self.device_columns, self._first_columns):
             output.record(m, state, plan, self.record_every, first)  # row n's extra columns, from u(n)
-        if tail is None:
+        if not in_launch:
             advance(m, state, dt_s, self.record_every, commit)  # oscillator to u_s(n+1) under F(n); row n; cylinders
 
     def close(self) -> None:
