@@ -210,9 +210,9 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                         r = wp.length(y)
                         # the table's r0 need not be |xi| as rounded here: (r^2 - r0^2) / (r0 (r + r0)),
                         # r^2 - r0^2 = eta . (xi + y), is exactly 0 at rest (and has no cancellation)
-                        s = wp.dot(eta, xi + y)
-                        if s != scalar(0.0):  # 0 / x is the numerator itself (see below)
-                            s = s / (r0 * (r + r0))
+                        # (not guarded against a zero as below: in the large bodies this layout is
+                        # for, the guard cost more than it saved, docs/performance.md)
+                        s = wp.dot(eta, xi + y) / (r0 * (r + r0))
                     else:
                         xi = x_j[q] - xi_i
                         r0 = wp.length(xi)

@@ -36,6 +36,8 @@ def estimate_step_time(stepper: Stepper, budget_s: float = 0.5) -> float:
     """Wall seconds per step, measured on the real arrays, which are then restored.
 
     The first block compiles the kernels (and captures the graph on CUDA); it is not timed.
+    The final row's kernels are compiled too (those of a step that commits nothing, which may
+    differ from a step's), so that a run's wall time counts no compilation.
     """
     state, device = stepper.state, stepper.solver.model.device
     saved = state.clone()
@@ -43,6 +45,7 @@ def estimate_step_time(stepper: Stepper, budget_s: float = 0.5) -> float:
     stepper.run(unit)
     wp.synchronize_device(device)
     taken, elapsed = stepper.timed(unit, budget_s, 20 * unit)
+    stepper.solver.record_final_row(state, stepper.dt_s)
     state.assign(saved)
     wp.synchronize_device(device)
     return elapsed / taken
