@@ -210,8 +210,9 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                         r = wp.length(y)
                         # the table's r0 need not be |xi| as rounded here: (r^2 - r0^2) / (r0 (r + r0)),
                         # r^2 - r0^2 = eta . (xi + y), is exactly 0 at rest (and has no cancellation)
-                        # (not guarded against a zero as below: in the large bodies this layout is
-                        # for, the guard cost more than it saved, docs/performance.md)
+                        # (neither division here is guarded against a zero numerator as below: on
+                        # the large bodies this layout is for, the guards cost more than they saved,
+                        # docs/performance.md)
                         s = wp.dot(eta, xi + y) / (r0 * (r + r0))
                     else:
                         xi = x_j[q] - xi_i
@@ -259,8 +260,10 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                         if wp.static(corrected):
                             c = c * load_stretch(bond_factor, b, i)  # surface correction (kernels/surface.py)
                         pull = c * elastic * volume
-                        if r > scalar(0.0) and pull != scalar(0.0):  # a zero adds +-0: f stays the same bits
-                            f += (pull / r) * y
+                        if r > scalar(0.0):
+                            # at rest pull = 0, which adds +-0: f stays the same bits without it
+                            if wp.static(references) or pull != scalar(0.0):
+                                f += (pull / r) * y
             k += unroll * lanes
         acc[lane * (acc.shape[0] / lanes) + i] = f * inv_density
         if wp.static(damage):

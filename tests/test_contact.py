@@ -114,10 +114,10 @@ def test_the_update_cannot_end_bond_forces_of_several_launches():
     Solver(sim.model, sim.config.numerics).close()  # the default asks nothing of the plan
 
 
-def test_auto_puts_the_update_beside_the_bonds_only_in_small_cuda_launches(device):
-    """'auto': beside the bonds on CUDA where the bond-force launch has fewer than 2^18 threads
-    (a one-thread launch is then a share of the step); apart above that, where the warp's code
-    cost the bond kernel more than the launch (docs/performance.md), and on the CPU."""
+def test_auto_puts_the_update_beside_the_bonds_only_in_small_cuda_bodies(device):
+    """'auto': beside the bonds on CUDA for bodies of fewer than 2^18 points (a one-thread
+    launch is then a share of the step); apart from that size on, where the warp's code cost the
+    bond kernel more than the launch (docs/performance.md), and on the CPU."""
     from warp_pd.model import build_model
     from warp_pd.solver import Solver
 
@@ -126,9 +126,9 @@ def test_auto_puts_the_update_beside_the_bonds_only_in_small_cuda_launches(devic
         assert solver.update == ("apart" if device == "cpu" else "beside")
     if device != "cpu":
         with Solver(build_model(make_scenario(body={"points": [64, 64, 64]}), device)) as solver:
-            assert solver.plan.lanes == 1 and solver.update == "apart"  # 262,144 threads
-        with Solver(build_model(make_scenario(body={"points": [47, 47, 47]}), device)) as solver:
-            assert solver.plan.lanes == 2 and solver.update == "beside"  # 207,646 threads
+            assert solver.update == "apart"  # 262,144 = 2^18 points
+        with Solver(build_model(make_scenario(body={"points": [64, 64, 63]}), device)) as solver:
+            assert solver.update == "beside"
 
 
 @pytest.mark.parametrize("origin", [0.0, 1.0e4])

@@ -49,8 +49,7 @@ class Solver:
     of the bond-force launch, alongside the bonds (it needs nothing of theirs but the row's
     broken-bond and damage counts, which the point update then writes); 'last', the end of the
     bond-force launch, in its last thread to finish (kernels/finish.py); 'auto', 'beside' on CUDA
-    where it can run and the bond-force launch has fewer than CUDA_THREADS_WANTED threads, else
-    'apart'. 'beside' and 'last' need a fused step whose bond forces are
+    where it can run, for bodies of fewer than CUDA_THREADS_WANTED points, else 'apart'. 'beside' and 'last' need a fused step whose bond forces are
     one launch (not the CPU's bands) and no output filling columns of the row in between. Fused, a
     CUDA step is then two kernels (three 'apart'): the bond forces, each point integrated and
     relocated out of the cylinders. Each choice does the same arithmetic in the same order.
@@ -68,10 +67,11 @@ class Solver:
         weakref.finalize(self, self.plan.close)  # the pool goes with the solver even without close()
         in_bond_launch = fused and takes_tail(self.plan) and not device_columns
         if update == "auto":
-            # beside where a one-thread launch (a few us) is a share of the step: bond launches that
-            # do not fill the card (the lanes' rule); in larger ones its warp's code cost the bond
-            # kernel more (about 1%, H100) than the launch it saves (docs/performance.md)
-            small = model.n_points * self.plan.lanes < CUDA_THREADS_WANTED
+            # beside where a one-thread launch (a few us) is a share of the step: bodies below the
+            # size from which the bond kernel runs one thread a point (and 'auto' takes the stencil);
+            # in larger ones its warp's code cost the bond kernel more (about 1%, H100) than the
+            # launch it saves (docs/performance.md)
+            small = model.n_points < CUDA_THREADS_WANTED
             update = "beside" if in_bond_launch and small and wp.get_device(model.device).is_cuda else "apart"
         elif update != "apart" and not in_bond_launch:
             self.plan.close()
