@@ -33,7 +33,7 @@ from .launch import LaunchPlan, launch, launch_together
 from .packets import pack_kernels, packet_force_kernel, packet_stretch_of
 from .pairs import pair_force_kernel
 from .stencil import cell_class, cell_shift, lattice_cell, position_func
-from .structure import Structures, advance_func, structures_of
+from .structure import LEAD_THREADS, Structures, advance_func, structures_of
 from .types import BROKEN_BELOW, BROKEN_STRETCH, ModelArrays, StateArrays, held_elastic, vec3_of
 
 
@@ -46,8 +46,6 @@ UNROLL = 2
 # 80 was the fastest of 64-96 (1e7: 84.5 -> 88.5 G explicit, 87.9 -> 104.6 stencil; the ice case
 # 0.0501 -> 0.0418 ms a step). Fewer registers spill: docs/performance.md.
 CUDA_REGISTERS = {wp.float32: 64, wp.float64: 80}
-# Threads that lead a launch with the structures' update beside the bonds: one warp.
-BESIDE_THREADS = 32
 
 
 @functools.cache
@@ -60,7 +58,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     (kernels/structure.py), which needs the whole launch's broken-bond counts: one launch. With
     `beside`, the launch's first warp runs that update instead, alongside the bonds, leaving the
     row's counts to the point update (`advance_func(counts=False)`): its threads from
-    BESIDE_THREADS on take the bonds.
+    LEAD_THREADS on take the bonds.
     `fast_math` compiles it with approximate square roots and divisions (CUDA). With
     `references` (stencil only), xi and |xi| come from the stencil's table per offset
     (warp_pd/stencil.py): no positions loaded, one square root a bond instead of two.
@@ -123,11 +121,11 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     ):
         t = wp.tid()
         if wp.static(beside):
-            if t < BESIDE_THREADS:  # a warp of its own, so that no bond thread waits on it
+            if t < LEAD_THREADS:  # a warp of its own, so that no bond thread waits on it
                 if t == 0:
                     advance_structures(structures, u, dt64, every, 1)
                 return
-            t -= BESIDE_THREADS
+            t -= LEAD_THREADS
         lane = t / points_here  # consecutive threads: consecutive points, one lane
         i = t - lane * points_here + first_point
         xi_i = vec3()
@@ -323,7 +321,7 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
         raise ValueError("the structures' update can run only in a bond-force step of one launch")
     dt_s, every = update or (0.0, 1)
     structures = structures_of(m, state) if update is not None else _NO_STRUCTURES
-    leading = BESIDE_THREADS if update is not None and beside else 0
+    leading = LEAD_THREADS if update is not None and beside else 0
     inputs = [m.x0, state.u, m.partner_input, m.bond_count, *m.layout_inputs, m.reference_input, state.bond_alive,
               state.plastic_stretch, m.unbreakable, m.bond_factor, m.c0, m.inv_delta2, m.volume_m3,
               1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield, m.s_cap]

@@ -17,7 +17,7 @@ import warp as wp
 
 from .contact import relocation_func
 from .launch import launch
-from .structure import Structures, record_counts_of_last_step, structures_of
+from .structure import LEAD_THREADS, Structures, record_counts_of_last_step, structures_of
 from .types import ModelArrays, StateArrays, vec3_of
 
 _NO_STRUCTURES = Structures()  # the argument of a launch that writes no counts (never read)
@@ -65,8 +65,9 @@ def integration_func(scalar, has_bc: bool):
 @functools.cache
 def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool, counts: bool = False):
     """Per point: the leapfrog update (`integrates`), then the relocation out of the cylinders
-    (`relocates`); with `counts`, thread 0 writes the last row's broken bonds and damage, where
-    the structures' update ran beside the bond forces (kernels/structure.py)."""
+    (`relocates`); with `counts`, a warp of its own leads the launch and writes the last row's
+    broken bonds and damage, where the structures' update ran beside the bond forces
+    (kernels/structure.py), and the points' threads follow it."""
     vec3 = vec3_of(scalar)
     integrate_point = integration_func(scalar, has_bc)
     relocate_point = relocation_func(scalar, has_bc)
@@ -96,8 +97,11 @@ def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool,
     ):
         i = wp.tid()
         if wp.static(counts):
-            if i == 0:
-                record_counts_of_last_step(structures, every)
+            if i < LEAD_THREADS:  # a warp of its own: no point's update waits on the counts
+                if i == 0:
+                    record_counts_of_last_step(structures, every)
+                return
+            i -= LEAD_THREADS
         if wp.static(integrates):
             integrate_point(i, u, v, acc, bc_index, bc_velocity, bc_mask, lanes, dt, nonfinite)
         if wp.static(relocates):
@@ -112,7 +116,7 @@ def _update_points(model: ModelArrays, state: StateArrays, lanes: int, dt_s: flo
     c = model.cylinders
     counts = counts_every is not None
     kernel = point_update_kernel(model.scalar, model.bc_index is not None, integrates, relocates, counts)
-    launch(kernel, model.n_points,
+    launch(kernel, model.n_points + (LEAD_THREADS if counts else 0),
            [state.u, state.v, state.acc, model.bc_index, model.bc_velocity, model.bc_mask, int(lanes), float(dt_s),
             model.x0, state.cylinder_center, c.axis, c.radius, model.point_mass_kg, float(dt_s),
             1.0 / model.push_quantum_kg_m],

@@ -95,27 +95,46 @@ class Structures:
     finished: wp.array(dtype=wp.int32)  # [1], threads of a launch with the update as its tail done (kernels/finish.py)
 
 
-@wp.func
-def record_counts(s: Structures, row: int):
-    """Row `row`'s broken bonds and mean damage, from the bond-force launch's counters."""
-    broken = wp.int64(0)
-    damage = wp.int64(0)
-    for p in range(s.broken_total.shape[0]):  # one slot per bond-force partition
-        # read as atomics: at the end of the bond-force launch, its other threads' atomic
-        # adds are complete in device memory, never in a cache of this thread's own
-        broken += wp.atomic_add(s.broken_total, p, wp.int64(0))
-        damage += wp.atomic_add(s.damage_sum, p, wp.int64(0))
-    s.history[row, wp.static(R.BROKEN)] = wp.float64(broken) * wp.float64(0.5)
-    s.history[row, wp.static(R.DAMAGE)] = wp.float64(damage) / (wp.float64(DAMAGE_ONE) * wp.float64(s.n_points))
+# Threads that lead a launch of per-point threads where one thread does a job of its own (the
+# structures' update, a row's counts): a warp, so that no point's thread waits on that job.
+LEAD_THREADS = 32
+
+
+@functools.cache
+def record_counts_func(same_launch: bool):
+    """Row `row`'s broken bonds and mean damage, from the bond-force counters: read as atomics
+    in the launch that made them (`same_launch`), plainly in a later one."""
+
+    @wp.func
+    def record_counts(s: Structures, row: int):
+        broken = wp.int64(0)
+        damage = wp.int64(0)
+        for p in range(s.broken_total.shape[0]):  # one slot per bond-force partition
+            if wp.static(same_launch):
+                # at the end of the bond-force launch, its other threads' atomic adds are
+                # complete in device memory, never in a cache of this thread's own
+                broken += wp.atomic_add(s.broken_total, p, wp.int64(0))
+                damage += wp.atomic_add(s.damage_sum, p, wp.int64(0))
+            else:
+                broken += s.broken_total[p]
+                damage += s.damage_sum[p]
+        s.history[row, wp.static(R.BROKEN)] = wp.float64(broken) * wp.float64(0.5)
+        s.history[row, wp.static(R.DAMAGE)] = wp.float64(damage) / (wp.float64(DAMAGE_ONE) * wp.float64(s.n_points))
+
+    return record_counts
+
+
+_record_counts_later = record_counts_func(False)
 
 
 @wp.func
 def record_counts_of_last_step(s: Structures, every: wp.int32):
-    """After an update that left the counts out (`advance_func(counts=False)`) and the bond-force
-    launch it ran beside: the counts of the step it advanced from, n = step - 1, if n has a row."""
+    """After an update that left the counts out (`advance_func(counts=False)`), in a launch after
+    the bond-force launch it ran beside: the counts of the step it advanced from, n = step - 1,
+    if n has a row."""
     n = s.step[0] - 1
     if n % every == 0:
-        record_counts(s, (n / every) % s.history.shape[0])
+        _record_counts_later(s, (n / every) % s.history.shape[0])
 
 
 @functools.cache
@@ -124,6 +143,7 @@ def advance_func(scalar, counts: bool = True):
     Without `counts`, row n's broken bonds and damage are left to `record_counts_of_last_step`:
     for an update that runs beside the bond-force launch, before its counts are complete."""
     vec3 = vec3_of(scalar)
+    record_counts = record_counts_func(True)
 
     @wp.func
     def advance_structures(s: Structures, u: wp.array(dtype=vec3), dt: wp.float64, every: wp.int32,
