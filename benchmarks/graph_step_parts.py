@@ -1,7 +1,9 @@
-"""What each kernel of a CUDA step adds to the captured graph's step: the ice case's graph step
-timed whole (the structures' update apart, and beside the bonds as by default), then with the
-update, the point update, or both left out (timing only: the physics is then wrong). Against
-step_breakdown.py's CUDA events, this counts what a kernel costs the graph, gaps included.
+"""The ice case's 200-step CUDA graph timed whole, with the structures' update apart and beside
+the bonds (the default), then with the update, the point update, or both left out. The first
+two are the same run; the others are other runs (timing only: without the update the cylinder
+never reaches the ice, without the point update nothing moves), and the bond kernel costs less
+at rest (it skips the divisions of bonds at rest), so their differences are not a kernel's
+share of the step.
 
     python benchmarks/graph_step_parts.py --rounds 2
 """
