@@ -47,6 +47,41 @@ def test_relocation_and_momentum_force(device, axis):
         assert force[0] >= 0.0  # the body pushes the cylinder back along +x
 
 
+def _pushed_plate(short_range: bool = False):
+    """A small plate held at x- and pushed by a cylinder on an oscillator, fast enough to break
+    bonds within 300 steps; the directed kernel, one launch on the CPU too."""
+    return make_scenario(
+        body={"points": [10, 6, 3]}, time={"dt_s": 1e-5, "duration_s": 3e-3},
+        cylinders={"pin": {"diameter_m": 0.4, "axis": [0.0, 0.0, 1.0], "center_m": [1.16, 0.25, 0.0],
+                           "speed_m_s": 20.0, "direction": [-1.0, 0.0, 0.0],
+                           "sdof": {"mass_kg": 50.0, "stiffness_N_m": 1e6, "damping_ratio": 0.05}}},
+        boundary={"fixed_faces": ["x-"]}, numerics={"bond_evaluation": "directed"},
+        contact={"short_range": short_range})
+
+
+def test_the_update_beside_the_bonds_keeps_a_longer_interval_rows(device):
+    """A row every 3 steps: beside the bonds, the point update writes the counts of the step the
+    update advanced from into that step's row only, so the rows equal those of the update apart,
+    bit for bit, and the ring's unwritten rows stay zero in both; the final row (a step that
+    commits nothing) too."""
+    from warp_pd.kernels.structure import RowLayout
+    from warp_pd.solver import Solver, Stepper
+
+    cfg = _pushed_plate()
+    sim = Sim(cfg, device)
+    rows = []
+    for update in ("beside", "apart"):
+        with Solver(sim.model, cfg.numerics, 3, update=update) as solver:
+            state = solver.new_state(history_rows=120)
+            Stepper(solver, state, cfg.time.dt_s, block=100).run(300)
+            solver.record_final_row(state, cfg.time.dt_s)
+            rows.append(state.history.numpy().copy())
+    beside, apart = rows
+    assert np.array_equal(beside, apart)
+    assert np.array_equal(beside[:101, RowLayout.TIME], np.arange(101) * 3 * cfg.time.dt_s)  # rows 0..100
+    assert np.abs(beside[:101, RowLayout.BROKEN]).max() > 0 and not beside[101:].any()
+
+
 @pytest.mark.parametrize("short_range", [False, True])
 @pytest.mark.parametrize("update", ["beside", "last"])
 def test_fused_step_gives_the_separate_kernels_series(device, short_range, update):
@@ -63,13 +98,7 @@ def test_fused_step_gives_the_separate_kernels_series(device, short_range, updat
     from warp_pd.kernels.structure import RowLayout
     from warp_pd.solver import Solver, Stepper
 
-    cfg = make_scenario(
-        body={"points": [10, 6, 3]}, time={"dt_s": 1e-5, "duration_s": 3e-3},
-        cylinders={"pin": {"diameter_m": 0.4, "axis": [0.0, 0.0, 1.0], "center_m": [1.16, 0.25, 0.0],
-                           "speed_m_s": 20.0, "direction": [-1.0, 0.0, 0.0],
-                           "sdof": {"mass_kg": 50.0, "stiffness_N_m": 1e6, "damping_ratio": 0.05}}},
-        boundary={"fixed_faces": ["x-"]}, numerics={"bond_evaluation": "directed"},
-        contact={"short_range": short_range})
+    cfg = _pushed_plate(short_range)
     sim = Sim(cfg, device)
     runs = []
     for fused, where in ((True, update), (True, "apart"), (False, "apart")):
