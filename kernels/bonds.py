@@ -33,7 +33,7 @@ from .launch import LaunchPlan, launch, launch_together
 from .packets import pack_kernels, packet_force_kernel, packet_stretch_of
 from .pairs import pair_force_kernel
 from .stencil import cell_class, cell_shift, lattice_cell, position_func
-from .structure import LEAD_THREADS, Structures, advance_func, structures_of
+from .structure import LEAD_THREADS, NO_STRUCTURES, Structures, advance_func, structures_of
 from .types import BROKEN_BELOW, BROKEN_STRETCH, ModelArrays, StateArrays, held_elastic, vec3_of
 
 
@@ -276,9 +276,6 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     return bond_forces
 
 
-_NO_STRUCTURES = Structures()  # the argument of a launch without the tail (never read)
-
-
 def takes_reference_table(model: ModelArrays) -> bool:
     """Whether the directed kernel takes the stencil's xi and |xi| from its table per offset: on
     CUDA; on the CPU it takes the positions, so that there the two layouts agree bit for bit."""
@@ -317,11 +314,12 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
                                tail=update is not None and not beside, fast_math=plan.fast_math,
                                references=takes_reference_table(m),
                                max_registers=CUDA_REGISTERS[m.scalar], beside=update is not None and beside)
-    if update is not None and not takes_tail(plan):
+    if update is None:
+        structures, (dt_s, every), leading = NO_STRUCTURES, (0.0, 1), 0
+    elif not takes_tail(plan):
         raise ValueError("the structures' update can run only in a bond-force step of one launch")
-    dt_s, every = update or (0.0, 1)
-    structures = structures_of(m, state) if update is not None else _NO_STRUCTURES
-    leading = LEAD_THREADS if update is not None and beside else 0
+    else:
+        structures, (dt_s, every), leading = structures_of(m, state), update, LEAD_THREADS if beside else 0
     inputs = [m.x0, state.u, m.partner_input, m.bond_count, *m.layout_inputs, m.reference_input, state.bond_alive,
               state.plastic_stretch, m.unbreakable, m.bond_factor, m.c0, m.inv_delta2, m.volume_m3,
               1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield, m.s_cap]

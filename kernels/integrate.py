@@ -17,10 +17,8 @@ import warp as wp
 
 from .contact import relocation_func
 from .launch import launch
-from .structure import LEAD_THREADS, Structures, record_counts_of_last_step, structures_of
+from .structure import LEAD_THREADS, NO_STRUCTURES, Structures, record_counts_of_last_step, structures_of
 from .types import ModelArrays, StateArrays, vec3_of
-
-_NO_STRUCTURES = Structures()  # the argument of a launch that writes no counts (never read)
 
 
 @functools.cache
@@ -121,7 +119,7 @@ def _update_points(model: ModelArrays, state: StateArrays, lanes: int, dt_s: flo
             model.x0, state.cylinder_center, c.axis, c.radius, model.point_mass_kg, float(dt_s),
             1.0 / model.push_quantum_kg_m],
            [state.nonfinite, state.cylinder_push, state.contacts,
-            structures_of(model, state) if counts else _NO_STRUCTURES, int(counts_every or 1)], model.device, state)
+            structures_of(model, state) if counts else NO_STRUCTURES, int(counts_every or 1)], model.device, state)
 
 
 def integrate(model: ModelArrays, state: StateArrays, lanes: int, dt_s: float, relocate: bool = False,

@@ -95,6 +95,8 @@ class Structures:
     finished: wp.array(dtype=wp.int32)  # [1], threads of a launch with the update as its tail done (kernels/finish.py)
 
 
+NO_STRUCTURES = Structures()  # the argument of a launch that neither updates nor records (never read)
+
 # Threads that lead a launch of per-point threads where one thread does a job of its own (the
 # structures' update, a row's counts): a warp, so that no point's thread waits on that job.
 LEAD_THREADS = 32

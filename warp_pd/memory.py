@@ -75,14 +75,14 @@ def choose_layout(config: Scenario, device: str) -> str:
     that fits the device; the stencil needs 8 B less per bond at its peak and keeps no partners
     while it steps. Refuses a model that fits in neither."""
     asked = config.numerics.bond_layout
+    n = int(np.prod(config.body.shape))
     free = free_bytes(device)
     usable = None if free is None else SHARE_OF_FREE * free
-    layouts = auto_layouts(int(np.prod(config.body.shape)), _is_cuda(device)) if asked == "auto" else [asked]
+    layouts = auto_layouts(n, _is_cuda(device)) if asked == "auto" else [asked]
     for layout in layouts:
         if usable is None or estimate_bytes(config, layout) <= usable:
             return layout
     need = estimate_bytes(config, layouts[-1])
-    n = int(np.prod(config.body.shape))
     hint = "" if layouts[-1] == "stencil" else ", numerics.bond_layout = 'stencil' (8 B less per bond)"
     raise WarpPdError(f"{config.body.name}: {n:,} points with {family_size(config.body.horizon_ratio)} bonds each "
                       f"need about {need / 1e9:,.2f} GB; {device} has {free / 1e9:,.2f} GB free. Use a coarser "

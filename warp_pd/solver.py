@@ -49,10 +49,11 @@ class Solver:
     of the bond-force launch, alongside the bonds (it needs nothing of theirs but the row's
     broken-bond and damage counts, which the point update then writes); 'last', the end of the
     bond-force launch, in its last thread to finish (kernels/finish.py); 'auto', 'beside' on CUDA
-    where it can run, for bodies of fewer than CUDA_THREADS_WANTED points, else 'apart'. 'beside' and 'last' need a fused step whose bond forces are
-    one launch (not the CPU's bands) and no output filling columns of the row in between. Fused, a
-    CUDA step is then two kernels (three 'apart'): the bond forces, each point integrated and
-    relocated out of the cylinders. Each choice does the same arithmetic in the same order.
+    where it can run, for bodies of fewer than CUDA_THREADS_WANTED points, else 'apart'.
+    'beside' and 'last' need a fused step whose bond forces are one launch (not the CPU's bands)
+    and no output filling columns of the row in between. Fused, a CUDA step is then two kernels
+    (three 'apart'): the bond forces, each point integrated and relocated out of the cylinders.
+    Each choice does the same arithmetic in the same order.
     """
 
     UPDATES = ("auto", "apart", "beside", "last")
