@@ -154,11 +154,17 @@ def kinetic_energy_kernel(scalar):
     return kinetic
 
 
+def launch_kinetic_energy(model: ModelArrays, state: StateArrays, out: wp.array) -> None:
+    """out[0] <- sum_i 1/2 rho V |v_i|^2 [J] (velocities at the last half step), enqueued."""
+    out.zero_()
+    wp.launch(kinetic_energy_kernel(model.scalar), dim=model.n_points,
+              inputs=[state.v, 0.5 * float(model.point_mass_kg)], outputs=[out], device=model.device)
+
+
 def kinetic_energy(model: ModelArrays, state: StateArrays) -> float:
     """sum_i 1/2 rho V |v_i|^2 [J] (velocities at the last half step)."""
     out = wp.zeros(1, dtype=wp.float64, device=model.device)
-    wp.launch(kinetic_energy_kernel(model.scalar), dim=model.n_points,
-              inputs=[state.v, 0.5 * float(model.point_mass_kg)], outputs=[out], device=model.device)
+    launch_kinetic_energy(model, state, out)
     return float(out.numpy()[0])
 
 

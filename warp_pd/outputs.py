@@ -6,6 +6,11 @@ Each says when it is next due (`next_due`) and acts when it is (`act`); the host
 solver to the earliest due step and lets whoever is due act, in the order they were
 registered (the flush first, so that the monitors see the rows up to that step). `finish`
 runs once after the last step.
+
+Before any acts, each due output `collect`s what it will read of the device at that step
+(copies enqueued behind the steps: warp_pd/readback.py). Where every due output says it is
+`ahead_safe` (its act reads only what it collected), the host loop enqueues the next block of
+steps before the acts, so that the device runs on while the host writes and checks.
 """
 
 from __future__ import annotations
@@ -21,8 +26,9 @@ import warp as wp
 from .errors import InstabilityDetected, WarpPdError
 from .failure import failed, smooth, window_rows
 from .io.checkpoint import write_checkpoint
-from .kernels.energy import energy_ranges, kinetic_energy, record_energies
+from .kernels.energy import energy_ranges, launch_kinetic_energy, record_energies
 from .point_fields import PointFields
+from .readback import Readback
 from .record import SeriesRecord
 
 NEVER = 2**62
@@ -49,6 +55,14 @@ class Operation:
     def due(self, step: int, span: Span) -> bool:
         return bool(self.period and step % self.period == 0) or (self.at_end and step == span.end)
 
+    def collect(self, span: Span) -> None:
+        """Enqueue what `act` reads of the device at this step, before any later step is."""
+
+    def ahead_safe(self, span: Span) -> bool:
+        """Whether the device may run past this step before `act`: whether `act` reads only what
+        `collect` took and leaves the run's end where it is."""
+        return False
+
     def act(self, span: Span) -> None:
         raise NotImplementedError
 
@@ -65,6 +79,20 @@ class SeriesFlush(Operation):
     def __init__(self, state, record: SeriesRecord, writer, every: int, period: int, flushed: int):
         self.state, self.record, self.writer = state, record, writer
         self.every, self.period, self.flushed = every, period, flushed
+        self.ring = Readback({"rows": state.history})
+
+    def _rows_due(self, end: int) -> tuple[int, int]:
+        """(first ring row, count) of the rows of the steps since the last flush, up to `end`."""
+        start, every = self.flushed, self.every
+        count = (end - 1) // every - (start - 1) // every if end > start else 0
+        return ((start + every - 1) // every) % self.state.history.shape[0], count
+
+    def collect(self, span: Span) -> None:
+        if self._rows_due(span.done)[1] > 0:
+            self.ring.start()
+
+    def ahead_safe(self, span: Span) -> bool:
+        return True
 
     def append_row_of(self, step: int) -> None:
         """The ring's row of `step` (a multiple of the interval, written but not yet flushed)."""
@@ -74,13 +102,11 @@ class SeriesFlush(Operation):
         self.writer.append(cols)
 
     def act(self, span: Span) -> None:
-        start, end, every = self.flushed, span.done, self.every
-        self.flushed = end
-        count = (end - 1) // every - (start - 1) // every if end > start else 0
+        first, count = self._rows_due(span.done)
+        self.flushed = span.done
         if count <= 0:
             return
-        first = ((start + every - 1) // every) % self.state.history.shape[0]
-        rows = self.state.history.numpy()[first:first + count].copy()  # on the CPU numpy() is a view
+        rows = self.ring.values()["rows"][first:first + count].copy()  # the buffer is the next collect's
         cols = self.record.layout.columns(rows)
         self.record.append(cols)
         self.writer.append(cols)
@@ -99,9 +125,16 @@ class FiniteCheck(Operation):
 
     def __init__(self, state, dt_s: float, sharp_s: float, period: int):
         self.state, self.dt_s, self.sharp_s, self.period = state, dt_s, sharp_s, period
+        self.flag = Readback({"nonfinite": state.nonfinite})
+
+    def collect(self, span: Span) -> None:
+        self.flag.start()
+
+    def ahead_safe(self, span: Span) -> bool:
+        return True
 
     def act(self, span: Span) -> None:
-        if int(self.state.nonfinite.numpy()[0]):
+        if int(self.flag.values()["nonfinite"][0]):
             raise InstabilityDetected(
                 f"non-finite displacements appeared before step {span.done:,} (t = {span.done * self.dt_s:.6g} s); "
                 f"the run is unstable (dt = {self.dt_s:.4g} s against the sharp limit {self.sharp_s:.4g} s). "
@@ -115,12 +148,19 @@ class PairCapacityCheck(Operation):
 
     def __init__(self, pairs, dt_s: float, period: int):
         self.pairs, self.dt_s, self.period = pairs, dt_s, period
+        self.counts = Readback({"needed": pairs.needed, "most": pairs.buckets.most})
+
+    def collect(self, span: Span) -> None:
+        self.counts.start()
+
+    def ahead_safe(self, span: Span) -> bool:
+        return True
 
     def act(self, span: Span) -> None:
         # A cell bucket that overflowed lost points (kernels/cell_buckets.py); it has as many
         # entries as a point has candidates, so the same field raises both.
-        candidates = int(self.pairs.needed.numpy()[0])
-        crowded = int(self.pairs.buckets.most.numpy()[0])
+        counts = self.counts.values()
+        candidates, crowded = int(counts["needed"][0]), int(counts["most"][0])
         needed = max(candidates, crowded)
         if needed > self.pairs.capacity:
             what = (f"a point had {candidates} contact candidates" if candidates >= crowded else
@@ -141,9 +181,20 @@ class EnergyCheck(Operation):
     def __init__(self, model, state, record: SeriesRecord, dt_s: float, sharp_s: float, period: int):
         self.model, self.state, self.record = model, state, record
         self.dt_s, self.sharp_s, self.period = dt_s, sharp_s, period
+        self.sum = wp.zeros(1, dtype=wp.float64, device=model.device)
+        self.reading = Readback({"kinetic": self.sum})
+
+    def collect(self, span: Span) -> None:
+        launch_kinetic_energy(self.model, self.state, self.sum)
+        self.reading.start()
+
+    def ahead_safe(self, span: Span) -> bool:
+        return True
 
     def act(self, span: Span) -> None:
-        kinetic, work = kinetic_energy(self.model, self.state), self.record.work_J
+        if not self.reading.pending:
+            self.collect(span)
+        kinetic, work = float(self.reading.values()["kinetic"][0]), self.record.work_J
         if kinetic > 3.0 * work + 1e-9:
             raise InstabilityDetected(
                 f"the kinetic energy ({kinetic:.4g} J) at step {span.done:,} (t = {span.done * self.dt_s:.6g} s) "
@@ -218,12 +269,22 @@ class Checkpoints(Operation):
         self.clock, self.every_s, self.period = clock, every_s, period if every_s else 0
         self.last = time.perf_counter()
         self.save_at_end, self.saved = save_at_end, 0
+        self.collected, self.saving_at = False, None  # `collect`'s choice, and its wall time
+
+    def collect(self, span: Span) -> None:
+        now = time.perf_counter()
+        self.collected, self.saving_at = True, now if now - self.last >= self.every_s else None
+
+    def ahead_safe(self, span: Span) -> bool:
+        return self.saving_at is None  # a checkpoint reads the whole state at this step
 
     def act(self, span: Span) -> None:
-        now = time.perf_counter()
-        if now - self.last >= self.every_s:
+        if not self.collected:
+            self.collect(span)
+        self.collected = False
+        if self.saving_at is not None:
             self.save(span.done)
-            self.last = now
+            self.last = self.saving_at
 
     def finish(self, span: Span) -> None:
         if self.every_s and (self.saved or self.save_at_end):

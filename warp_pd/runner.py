@@ -1,6 +1,7 @@
 """The host loop: build, check, estimate, then run blocks of steps on the device up to the
 next step at which an output or monitor is due (warp_pd/outputs.py), and let those act. The
-host touches the device only there."""
+host touches the device only there, and where what acts reads only copies it took at that
+step, the next block is sent first, so that the device steps on meanwhile."""
 
 from __future__ import annotations
 
@@ -202,16 +203,22 @@ class Run:
         flush, checkpoints, ops = self.operations(out, writer, record, snaps, start, clock)
         try:
             with StopRequest() as stop, Progress(span.planned, not self.options.quiet, self.dt_s) as bar:
+                ahead = None  # the step the device was sent on to before the acts at span.done
                 while span.done < span.end:
-                    # Up to the next due step, and at least every block so a signal is seen soon.
-                    target = min([span.end, span.done + self.sched.block] + [op.next_due(span.done) for op in ops])
-                    self.stepper.run(target - span.done)
-                    span.done = target
-                    for op in ops:
-                        if op.due(span.done, span):
-                            op.act(span)
+                    target = self._next_target(span, ops) if ahead is None else ahead
+                    if ahead is None:
+                        self.stepper.run(target - span.done)
+                    span.done, ahead = target, None
+                    due = [op for op in ops if op.due(span.done, span)]
+                    for op in due:
+                        op.collect(span)
+                    if span.done < span.end and not stop.raised and all(op.ahead_safe(span) for op in due):
+                        ahead = self._next_target(span, ops)
+                        self.stepper.run(ahead - span.done)  # the device steps on while the host acts
+                    for op in due:
+                        op.act(span)
                     bar.update(span.done)
-                    if stop.raised:
+                    if stop.raised and ahead is None:
                         self._stop(stop, flush, checkpoints, span, out)
             if span.done % self.sched.every == 0:  # the series ends at the final state, t = n dt
                 self.solver.record_final_row(self.state, self.dt_s)
@@ -240,6 +247,11 @@ class Run:
             print(format_table(summary, self.config.scenario.reference))
             print(f"outputs in {out}")
         return summary
+
+    def _next_target(self, span: Span, ops: list[Operation]) -> int:
+        """The next step the device runs to: the next due step, and at least every block so that
+        a signal is seen soon."""
+        return min([span.end, span.done + self.sched.block] + [op.next_due(span.done) for op in ops])
 
     def _stop(self, stop: StopRequest, flush: SeriesFlush, checkpoints: Checkpoints, span: Span, out: Path) -> None:
         flush.write_through(span)
