@@ -377,11 +377,13 @@ def test_a_full_disk_stops_with_one_message_and_keeps_the_files(tmp_path):
     def small_files():
         resource.setrlimit(resource.RLIMIT_FSIZE, (3_000_000, 3_000_000))  # the checkpoint needs ~8 MB
 
+    command = [sys.executable, "-m", "warp_pd.cli", "scenario", "ice_column", "--duration", "0.01", "--quiet",
+               "--checkpoint-every", "1e-9", "--set", "output.snapshot_interval_s=0"]
+    # once without the limit, so that Warp's compile cache (whose files are larger) holds its kernels
+    subprocess.run(command + ["--out", str(tmp_path / "warm")], check=True, capture_output=True, timeout=600)
     out = tmp_path / "full"
-    done = subprocess.run([sys.executable, "-m", "warp_pd.cli", "scenario", "ice_column", "--duration", "0.01",
-                           "--out", str(out), "--quiet", "--checkpoint-every", "1e-9",
-                           "--set", "output.snapshot_interval_s=0"],
-                          preexec_fn=small_files, capture_output=True, text=True, timeout=600)
+    done = subprocess.run(command + ["--out", str(out)], preexec_fn=small_files, capture_output=True, text=True,
+                          timeout=600)
     assert done.returncode == 2, done.stderr
     lines = [ln for ln in done.stderr.splitlines() if not ln.startswith("warning: ")]  # (the case's dt warning)
     assert len(lines) == 1 and "could not write" in lines[0] and "checkpoint.h5" in lines[0] and "MB needed" in lines[0]
