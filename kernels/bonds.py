@@ -207,11 +207,11 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                         y = xi + eta
                         r = wp.length(y)
                         # the table's r0 need not be |xi| as rounded here: (r^2 - r0^2) / (r0 (r + r0)),
-                        # r^2 - r0^2 = eta . (xi + y), is exactly 0 at rest (and has no cancellation)
-                        # (neither division here is guarded against a zero numerator as below: on
-                        # the large bodies this layout is for, the guards cost more than they saved,
-                        # docs/performance.md)
-                        s = wp.dot(eta, xi + y) / (r0 * (r + r0))
+                        # r^2 - r0^2 = eta . (xi + y), is exactly 0 at rest (and has no cancellation);
+                        # a zero numerator undivided, as below
+                        s = wp.dot(eta, xi + y)
+                        if s != scalar(0.0):
+                            s = s / (r0 * (r + r0))
                     else:
                         xi = x_j[q] - xi_i
                         r0 = wp.length(xi)
@@ -260,7 +260,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                         pull = c * elastic * volume
                         if r > scalar(0.0):
                             # at rest pull = 0, which adds +-0: f stays the same bits without it
-                            if wp.static(references) or pull != scalar(0.0):
+                            if pull != scalar(0.0):
                                 f += (pull / r) * y
             k += unroll * lanes
         acc[lane * (acc.shape[0] / lanes) + i] = f * inv_density
