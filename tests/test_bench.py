@@ -103,3 +103,23 @@ def test_fast_math_is_recorded_where_it_compiles(device):
                         say=lambda s: None, maths=("exact", "fast"))
     assert [r["math"] for r in records] == ["exact", "fast" if device.startswith("cuda") else "exact"]
     assert records[0]["bonds"] == records[1]["bonds"] and all(r["finite"] for r in records)
+
+
+def test_the_ice_case_at_finer_resolutions_keeps_its_sheet_and_a_stable_step():
+    # The paper's sheet (7.8 x 7.8 x 0.26 m) at k points through its thickness: 30 k a side, one
+    # spacing dx = 0.26 m / k in every direction, and dt = 1e-4 s x 3 / k, since the sharp limit
+    # 2 / omega_max scales with dx (omega_max ~ wave speed / dx): below it at every k.
+    from warp_pd.bench import ice_case_name, ice_scenario
+    from warp_pd.model import build_model
+    from warp_pd.stability import stable_steps
+
+    assert ice_case_name(3) == "ice_column" and ice_case_name(10) == "ice-10lay"
+    for k in (3, 4, 10):
+        cfg = ice_scenario("float32", layers=k)
+        assert tuple(cfg.body.points) == (30 * k, 30 * k, k)
+        dx = [cfg.body.size_m[a] / cfg.body.points[a] for a in range(3)]
+        assert max(dx) - min(dx) < 1e-12 * max(dx) and dx[2] == pytest.approx(0.26 / k, rel=1e-12)
+        assert cfg.time.dt_s == pytest.approx(1e-4 * 3 / k, rel=1e-12)
+    ratios = [ice_scenario("float32", layers=k).time.dt_s /
+              stable_steps(build_model(ice_scenario("float32", layers=k), "cpu")).sharp_s for k in (3, 4)]
+    assert all(0.6 < r < 0.8 for r in ratios), ratios  # the paper's 0.71 kept, not drifting toward 1

@@ -44,12 +44,26 @@ def block_scenario(points: int, precision: str, lanes: int = 0, layout: str = "a
         "output": {"snapshot_interval_s": 0.0}})
 
 
+ICE_LAYERS = 3  # the paper's base case: 90 x 90 x 3 points
+
+
 def ice_scenario(precision: str, lanes: int = 0, layout: str = "auto", evaluation: str = "auto",
-                 fast_math: bool = False) -> Scenario:
-    return load_scenario("ice_column", [f"numerics.precision=\"{precision}\"", f"numerics.bond_lanes={lanes}",
-                                        f"numerics.bond_layout=\"{layout}\"",
-                                        f"numerics.bond_evaluation=\"{evaluation}\"",
-                                        f"numerics.fast_math={str(fast_math).lower()}"]).config
+                 fast_math: bool = False, layers: int = ICE_LAYERS) -> Scenario:
+    """The paper's base case; with other `layers` (points through the ice's thickness), the same
+    sheet at that resolution: 30 x layers points a side, the time step scaled with the spacing
+    (1e-4 s x 3 / layers, 0.71-0.76 of the sharp limit). While the bench times it, the cylinder
+    has not reached the ice: a sheet at rest, as most of a sheet is for most of a run."""
+    overrides = [f"numerics.precision=\"{precision}\"", f"numerics.bond_lanes={lanes}",
+                 f"numerics.bond_layout=\"{layout}\"", f"numerics.bond_evaluation=\"{evaluation}\"",
+                 f"numerics.fast_math={str(fast_math).lower()}"]
+    if layers != ICE_LAYERS:
+        side = 30 * layers
+        overrides += [f"body.points=[{side}, {side}, {layers}]", f"time.dt_s={1e-4 * ICE_LAYERS / layers!r}"]
+    return load_scenario("ice_column", overrides).config
+
+
+def ice_case_name(layers: int) -> str:
+    return "ice_column" if layers == ICE_LAYERS else f"ice-{layers}lay"
 
 
 def bytes_per_step(model: Model, lanes: int) -> float:
@@ -205,11 +219,12 @@ def run_bench(device: str, sizes: list[int], precisions: list[str], ice: bool = 
               lammps_max: int = 0, min_time_s: float = 1.0, bandwidth: float | None = None, say=print,
               lanes: tuple[int, ...] = (0,), layouts: tuple[str, ...] = ("auto",),
               to_capacity: bool = False, evaluations: tuple[str, ...] = ("auto",),
-              maths: tuple[str, ...] = ("exact",)) -> list[dict]:
+              maths: tuple[str, ...] = ("exact",), ice_layers: tuple[int, ...] = (ICE_LAYERS,)) -> list[dict]:
     """Every case at each precision, bond-lane count (0: the automatic choice), bond layout,
     bond evaluation (numerics.bond_evaluation) and math ('fast': numerics.fast_math, CUDA only);
     the baselines once per case, beside its first timing. `to_capacity`: the sizes are decades
-    up to the largest block the device holds in each layout ('auto': the stencil's)."""
+    up to the largest block the device holds in each layout ('auto': the stencil's). With `ice`,
+    the ice sheet at each of `ice_layers` points through its thickness (`ice_scenario`)."""
     records = []
     for precision, lane, layout, evaluation, math_ in ((p, n, y, e, f) for p in precisions for n in lanes
                                                        for y in layouts for e in evaluations for f in maths):
@@ -221,7 +236,7 @@ def run_bench(device: str, sizes: list[int], precisions: list[str], ice: bool = 
         fast = math_ == "fast"
         cases = [(f"block-{n:.0e}", block_scenario(n, precision, lane, layout, evaluation, fast)) for n in sizes]
         if ice:
-            cases.append(("ice_column", ice_scenario(precision, lane, layout, evaluation, fast)))
+            cases += [(ice_case_name(k), ice_scenario(precision, lane, layout, evaluation, fast, k)) for k in ice_layers]
         baselines = (lane == lanes[0] and layout == layouts[0] and evaluation == evaluations[0]
                      and math_ == maths[0])
         for case, config in cases:

@@ -270,6 +270,9 @@ def bench(
     precision: List[str] = typer.Option(["float32", "float64"], help="float32 and/or float64"),
     json_: Optional[Path] = typer.Option(None, "--json", help="write the records to this JSON file"),
     ice: bool = typer.Option(True, help="also time the paper's ice_column model (contact and SDOF included)"),
+    ice_layers: List[int] = typer.Option([3], help="points through the ice's thickness for the ice case: 3 is the "
+                                                   "paper's; more, the same sheet finer (at rest while timed); "
+                                                   "several to compare"),
     numpy_max: int = typer.Option(100_000, help="largest block also timed with the numpy baseline [points]"),
     lammps_max: int = typer.Option(100_000, help="largest block also timed with LAMMPS peri/pmb, if installed"),
     min_time: float = typer.Option(1.0, help="least wall time of each timing [s]"),
@@ -297,6 +300,7 @@ def bench(
     _check_option("--numpy-max", numpy_max, strict=False)
     _check_option("--lammps-max", lammps_max, strict=False)
     _check_option("--lanes", list(lanes), strict=False)
+    _check_option("--ice-layers", list(ice_layers), 1, strict=False)
     _check_option("--peak-bandwidth", peak_bandwidth)
     try:
         dev = resolve_device(device)
@@ -316,7 +320,7 @@ def bench(
         records = run_bench(dev, list(sizes) or default_sizes(dev), list(precision), ice, numpy_max, lammps_max,
                             min_time, peak_bandwidth * 1e9 if peak_bandwidth else None, say=typer.echo,
                             lanes=tuple(lanes), layouts=tuple(layout), to_capacity=to_capacity,
-                            evaluations=tuple(evaluation), maths=tuple(math))
+                            evaluations=tuple(evaluation), maths=tuple(math), ice_layers=tuple(ice_layers))
     except WarpPdError as err:
         _fail(err)
     if json_ is not None:
