@@ -51,8 +51,8 @@ def ice_scenario(precision: str, lanes: int = 0, layout: str = "auto", evaluatio
                  fast_math: bool = False, layers: int = ICE_LAYERS) -> Scenario:
     """The paper's base case; with other `layers` (points through the ice's thickness), the same
     sheet at that resolution: 30 x layers points a side, the time step scaled with the spacing
-    (1e-4 s x 3 / layers, 0.71-0.76 of the sharp limit). While the bench times it, the cylinder
-    has not reached the ice: a sheet at rest, as most of a sheet is for most of a run."""
+    (1e-4 s x 3 / layers, 0.71-0.76 of the sharp limit). From 10 layers on, the bench's timing
+    ends before the cylinder reaches the ice: the approach, with the sheet at rest."""
     overrides = [f"numerics.precision=\"{precision}\"", f"numerics.bond_lanes={lanes}",
                  f"numerics.bond_layout=\"{layout}\"", f"numerics.bond_evaluation=\"{evaluation}\"",
                  f"numerics.fast_math={str(fast_math).lower()}"]

@@ -271,7 +271,7 @@ def bench(
     json_: Optional[Path] = typer.Option(None, "--json", help="write the records to this JSON file"),
     ice: bool = typer.Option(True, help="also time the paper's ice_column model (contact and SDOF included)"),
     ice_layers: List[int] = typer.Option([3], help="points through the ice's thickness for the ice case: 3 is the "
-                                                   "paper's; more, the same sheet finer (at rest while timed); "
+                                                   "paper's; more, the same sheet finer (from 10, at rest while timed); "
                                                    "several to compare"),
     numpy_max: int = typer.Option(100_000, help="largest block also timed with the numpy baseline [points]"),
     lammps_max: int = typer.Option(100_000, help="largest block also timed with LAMMPS peri/pmb, if installed"),

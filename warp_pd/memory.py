@@ -62,10 +62,10 @@ def auto_layouts(n_points: int, is_cuda: bool) -> list[str]:
     """The layouts 'auto' tries, the faster first. On CUDA a body of one thread a point
     (launch_plan.CUDA_THREADS_WANTED points or more) takes only the stencil, which needs 8 B
     less per bond: on the H100 its steps were 4-6% faster in float32 and 10-16% in float64 on
-    the 1e6- and 1e7-point blocks, and within 1% of the explicit layout's on a 900,000-point
-    ice sheet mostly at rest, once both spared their zero numerators the division. Elsewhere the explicit layout first: 3% faster in the float32 ice
-    case (24,300 points, 4 lanes), and on the CPU the two give the same bits, the explicit the
-    faster (docs/performance.md)."""
+    the 1e6- and 1e7-point blocks, and within 1.5% of the explicit layout's on a 900,000-point
+    ice sheet at rest, once both spared their zero numerators the division. Elsewhere the
+    explicit layout first: 3% faster in the float32 ice case (24,300 points, 4 lanes), and on
+    the CPU the two give the same bits, the explicit the faster (docs/performance.md)."""
     if is_cuda and n_points >= CUDA_THREADS_WANTED:
         return ["stencil"]
     return ["explicit", "stencil"]
