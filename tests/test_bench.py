@@ -123,3 +123,18 @@ def test_the_ice_case_at_finer_resolutions_keeps_its_sheet_and_a_stable_step():
     ratios = [ice_scenario("float32", layers=k).time.dt_s /
               stable_steps(build_model(ice_scenario("float32", layers=k), "cpu")).sharp_s for k in (3, 4)]
     assert all(0.6 < r < 0.8 for r in ratios), ratios  # the paper's 0.71 kept, not drifting toward 1
+
+
+def test_settling_times_the_ice_in_motion():
+    # At 0.5 m/s the cylinder closes its 1 cm standoff in 0.02 s; the elastic wave (sqrt(E / rho)
+    # = 980 m/s) then crosses the 7.8 m sheet in about 8 ms. Only the held points stay exactly at
+    # rest: 3 layers on the x- face and on both y faces, (3 x 90 + 2 x 3 x 87) x 3 of 24,300.
+    from warp_pd.bench import bench_case, ice_scenario
+
+    cfg = ice_scenario("float32")
+    still = bench_case("ice_column", cfg, "cpu", min_time_s=0.01)
+    moving = bench_case("ice_column", cfg, "cpu", min_time_s=0.01, settle_s=0.04)
+    assert still["settled_s"] == 0.0 and still["at_rest_share"] == 1.0
+    assert moving["settled_s"] == pytest.approx(0.04, rel=1e-9)
+    held = (3 * 90 + 2 * 3 * 87) * 3 / 24_300
+    assert held <= moving["at_rest_share"] < held + 0.01, moving["at_rest_share"]

@@ -126,18 +126,20 @@ def _precompress(model: Model, state: State) -> None:
 
 
 def bench_case(case: str, config: Scenario, device: str, min_time_s: float = 1.0,
-               bandwidth: float | None = None) -> dict:
+               bandwidth: float | None = None, settle_s: float = 0.0) -> dict:
+    """One case's record; `settle_s`: simulated seconds stepped after the warm-up and before the
+    timing (an ice case past its contact: the sheet in motion, not at rest)."""
     t0 = time.perf_counter()
     timings = {}
     model = build_model(config, device, timings)
     build_s = time.perf_counter() - t0
     with Solver(model, config.numerics, config.output.series_every_steps) as solver:
         return _bench_model(case, config, device, model, solver, build_s, timings["neighbor_build_s"], min_time_s,
-                            bandwidth)
+                            bandwidth, settle_s)
 
 
 def _bench_model(case: str, config: Scenario, device: str, model: Model, solver: Solver, build_s: float,
-                 neighbor_s: float, min_time_s: float, bandwidth: float | None) -> dict:
+                 neighbor_s: float, min_time_s: float, bandwidth: float | None, settle_s: float = 0.0) -> dict:
     state = solver.new_state(history_rows=200)
     _precompress(model, state)
     is_cuda = wp.get_device(device).is_cuda
@@ -146,6 +148,12 @@ def _bench_model(case: str, config: Scenario, device: str, model: Model, solver:
     stepper.run(stepper.block)  # compiles the kernels and captures the graph
     wp.synchronize_device(device)
     warmup_s = time.perf_counter() - t0
+    settle = int(round(settle_s / config.time.dt_s))
+    if settle:
+        stepper.run(settle)
+        wp.synchronize_device(device)
+    # bonds exactly at rest spare the kernels their divisions: whether the timing saw a body at rest
+    at_rest = float(np.mean(np.all(state.u.numpy() == 0, axis=1)))
     steps, wall = stepper.timed(stepper.block, min_time_s)
     step_s = wall / steps
     bond_b, all_b = stored_bytes(model, state)
@@ -154,7 +162,8 @@ def _bench_model(case: str, config: Scenario, device: str, model: Model, solver:
         "device": str(dev), "device_name": dev.name, "case": case, "precision": config.numerics.precision,
         "particles": model.n_points, "bonds": model.n_bonds, "bonds_per_point": model.n_bonds / model.n_points,
         "neighbor_build_s": neighbor_s, "model_build_s": build_s, "warmup_s": warmup_s,
-        "steps": steps, "step_s": step_s, "bond_updates_per_s": model.n_bonds / step_s,
+        "steps": steps, "step_s": step_s, "settled_s": settle * config.time.dt_s, "at_rest_share": at_rest,
+        "bond_updates_per_s": model.n_bonds / step_s,
         "simulated_s_per_wall_s": config.time.dt_s / step_s, "dt_s": config.time.dt_s,
         "bytes_per_bond_bond_arrays": bond_b, "bytes_per_bond_all_arrays": all_b,
         "cpu_threads": solver.plan.cpu_threads,
@@ -219,12 +228,14 @@ def run_bench(device: str, sizes: list[int], precisions: list[str], ice: bool = 
               lammps_max: int = 0, min_time_s: float = 1.0, bandwidth: float | None = None, say=print,
               lanes: tuple[int, ...] = (0,), layouts: tuple[str, ...] = ("auto",),
               to_capacity: bool = False, evaluations: tuple[str, ...] = ("auto",),
-              maths: tuple[str, ...] = ("exact",), ice_layers: tuple[int, ...] = (ICE_LAYERS,)) -> list[dict]:
+              maths: tuple[str, ...] = ("exact",), ice_layers: tuple[int, ...] = (ICE_LAYERS,),
+              settle_s: float = 0.0) -> list[dict]:
     """Every case at each precision, bond-lane count (0: the automatic choice), bond layout,
     bond evaluation (numerics.bond_evaluation) and math ('fast': numerics.fast_math, CUDA only);
     the baselines once per case, beside its first timing. `to_capacity`: the sizes are decades
     up to the largest block the device holds in each layout ('auto': the stencil's). With `ice`,
-    the ice sheet at each of `ice_layers` points through its thickness (`ice_scenario`)."""
+    the ice sheet at each of `ice_layers` points through its thickness (`ice_scenario`), timed
+    after `settle_s` simulated seconds (`bench_case`)."""
     records = []
     for precision, lane, layout, evaluation, math_ in ((p, n, y, e, f) for p in precisions for n in lanes
                                                        for y in layouts for e in evaluations for f in maths):
@@ -240,9 +251,13 @@ def run_bench(device: str, sizes: list[int], precisions: list[str], ice: bool = 
         baselines = (lane == lanes[0] and layout == layouts[0] and evaluation == evaluations[0]
                      and math_ == maths[0])
         for case, config in cases:
-            rec = bench_case(case, config, device, min_time_s, bandwidth)
+            ice_case = not case.startswith("block")
+            rec = bench_case(case, config, device, min_time_s, bandwidth, settle_s if ice_case else 0.0)
             records.append(rec)
             say(format_record(rec))
+            if ice_case:
+                say(f"#   {case}: {rec['at_rest_share']:.1%} of the points exactly at rest when timed, "
+                    f"after {rec['settled_s']:g} s of ice")
             if not baselines:  # against the baselines timed beside this case's first timing, in this run
                 for base in (b for b in records if "baseline" in b and b["case"] == rec["case"]
                              and b["particles"] == rec["particles"]):

@@ -273,6 +273,8 @@ def bench(
     ice_layers: List[int] = typer.Option([3], help="points through the ice's thickness for the ice case: 3 is the "
                                                    "paper's; more, the same sheet finer (from 10, at rest while timed); "
                                                    "several to compare"),
+    settle: float = typer.Option(0.0, help="simulated seconds the ice cases step before they are timed (past "
+                                           "contact, e.g. 0.03: the sheet in motion) [s]"),
     numpy_max: int = typer.Option(100_000, help="largest block also timed with the numpy baseline [points]"),
     lammps_max: int = typer.Option(100_000, help="largest block also timed with LAMMPS peri/pmb, if installed"),
     min_time: float = typer.Option(1.0, help="least wall time of each timing [s]"),
@@ -301,6 +303,7 @@ def bench(
     _check_option("--lammps-max", lammps_max, strict=False)
     _check_option("--lanes", list(lanes), strict=False)
     _check_option("--ice-layers", list(ice_layers), 1, strict=False)
+    _check_option("--settle", settle, strict=False)
     _check_option("--peak-bandwidth", peak_bandwidth)
     try:
         dev = resolve_device(device)
@@ -320,7 +323,8 @@ def bench(
         records = run_bench(dev, list(sizes) or default_sizes(dev), list(precision), ice, numpy_max, lammps_max,
                             min_time, peak_bandwidth * 1e9 if peak_bandwidth else None, say=typer.echo,
                             lanes=tuple(lanes), layouts=tuple(layout), to_capacity=to_capacity,
-                            evaluations=tuple(evaluation), maths=tuple(math), ice_layers=tuple(ice_layers))
+                            evaluations=tuple(evaluation), maths=tuple(math), ice_layers=tuple(ice_layers),
+                            settle_s=settle)
     except WarpPdError as err:
         _fail(err)
     if json_ is not None:
