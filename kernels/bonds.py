@@ -34,7 +34,7 @@ from .packets import pack_kernels, packet_force_kernel, packet_stretch_of
 from .pairs import pair_force_kernel
 from .stencil import cell_class, cell_shift, lattice_cell, position_func
 from .structure import LEAD_THREADS, NO_STRUCTURES, Structures, advance_func, structures_of
-from .types import BROKEN_BELOW, BROKEN_STRETCH, ModelArrays, StateArrays, held_elastic, vec3_of
+from .types import BROKEN_BELOW, BROKEN_STRETCH, ModelArrays, StateArrays, held_elastic, quotient_of, vec3_of
 
 
 # Slots a thread loads before it evaluates any of them: independent gathers in flight hide
@@ -207,22 +207,14 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                         y = xi + eta
                         r = wp.length(y)
                         # the table's r0 need not be |xi| as rounded here: (r^2 - r0^2) / (r0 (r + r0)),
-                        # r^2 - r0^2 = eta . (xi + y), is exactly 0 at rest (and has no cancellation);
-                        # a zero numerator undivided, as below
-                        s = wp.dot(eta, xi + y)
-                        if s != scalar(0.0):
-                            s = s / (r0 * (r + r0))
+                        # r^2 - r0^2 = eta . (xi + y), is exactly 0 at rest (and has no cancellation)
+                        s = quotient_of(wp.dot(eta, xi + y), r0 * (r + r0))
                     else:
                         xi = x_j[q] - xi_i
                         r0 = wp.length(xi)
                         y = xi + eta
                         r = wp.length(y)
-                        # A bond at rest (r = r0: every bond of an undisturbed body) has 0 / r0 = 0,
-                        # which CUDA's exactly rounded division sends through its slow path; taken
-                        # as the numerator itself, the same bits.
-                        s = r - r0
-                        if s != scalar(0.0):
-                            s = s / r0
+                        s = quotient_of(r - r0, r0)
                     broke = False
                     elastic = s
                     if pushes_only[q] != 0:
