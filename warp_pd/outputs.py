@@ -97,7 +97,7 @@ class SeriesFlush(Operation):
     def append_row_of(self, step: int) -> None:
         """The ring's row of `step` (a multiple of the interval, written but not yet flushed)."""
         row = (step // self.every) % self.state.history.shape[0]
-        cols = self.record.layout.columns(self.state.history.numpy()[row:row + 1].copy())
+        cols = self.record.layout.columns(self.ring.values()["rows"][row:row + 1].copy())
         self.record.append(cols)
         self.writer.append(cols)
 
@@ -181,19 +181,16 @@ class EnergyCheck(Operation):
     def __init__(self, model, state, record: SeriesRecord, dt_s: float, sharp_s: float, period: int):
         self.model, self.state, self.record = model, state, record
         self.dt_s, self.sharp_s, self.period = dt_s, sharp_s, period
-        self.sum = wp.zeros(1, dtype=wp.float64, device=model.device)
-        self.reading = Readback({"kinetic": self.sum})
+        total = wp.zeros(1, dtype=wp.float64, device=model.device)
+        self.reading = Readback({"kinetic": total}, fill=lambda: launch_kinetic_energy(model, state, total))
 
     def collect(self, span: Span) -> None:
-        launch_kinetic_energy(self.model, self.state, self.sum)
         self.reading.start()
 
     def ahead_safe(self, span: Span) -> bool:
         return True
 
     def act(self, span: Span) -> None:
-        if not self.reading.pending:
-            self.collect(span)
         kinetic, work = float(self.reading.values()["kinetic"][0]), self.record.work_J
         if kinetic > 3.0 * work + 1e-9:
             raise InstabilityDetected(

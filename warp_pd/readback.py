@@ -6,16 +6,19 @@ and checks (warp_pd/runner.py)."""
 
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 import warp as wp
 
 
 class Readback:
     """Host copies of `sources` (name -> device array), taken by `start` at the point of the
-    device's stream where it is called and read by `values`."""
+    device's stream where it is called and read by `values`; `fill`, if given, is enqueued
+    before the copies (a kernel that computes what they read)."""
 
-    def __init__(self, sources: dict[str, wp.array]):
-        self.sources = sources
+    def __init__(self, sources: dict[str, wp.array], fill: Callable[[], None] | None = None):
+        self.sources, self.fill = sources, fill
         self.device = wp.get_device(next(iter(sources.values())).device)
         pinned = self.device.is_cuda
         self.host = {name: wp.empty(shape=a.shape, dtype=a.dtype, device="cpu", pinned=pinned)
@@ -24,7 +27,9 @@ class Readback:
         self.pending = False
 
     def start(self) -> None:
-        """Enqueue the copies (on the CPU they are done at once)."""
+        """Enqueue `fill` and the copies (on the CPU they are done at once)."""
+        if self.fill is not None:
+            self.fill()
         for name, src in self.sources.items():
             wp.copy(self.host[name], src)
         if self.device.is_cuda:
