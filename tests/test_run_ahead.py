@@ -23,7 +23,9 @@ from .test_time_step_limits import scene
 
 # 40 steps of 1e-5 s, a flush every 5 (the device block is then 5 steps too)
 TEXT = GOOD.replace("duration_s = 2.0e-4", "duration_s = 4.0e-4").replace("[output]", "[output]\nflush_interval_s = 5.0e-5")
-AHEAD_SAFE = [outputs.SeriesFlush, outputs.FiniteCheck, outputs.PairCapacityCheck, outputs.EnergyCheck]
+# every class that defines ahead_safe (Operation itself included): patched, none lets the device run ahead
+AHEAD_SAFE = [kind for kind in vars(outputs).values()
+              if isinstance(kind, type) and issubclass(kind, outputs.Operation) and "ahead_safe" in vars(kind)]
 
 
 def test_a_readback_keeps_the_values_at_its_start(device):
