@@ -48,6 +48,18 @@ UNROLL = 2
 CUDA_REGISTERS = {wp.float32: 64, wp.float64: 80}
 
 
+_load_row = point_load(wp.int16)
+
+
+@wp.func
+def offset_number(b: wp.int32, count: wp.int32, stencil_size: wp.int32, class_rows: wp.array(dtype=wp.int16),
+                  row: wp.int32):
+    """The stencil offset of slot b of a point with `count` slots in class row `row`."""
+    if count == stencil_size:  # a point with the whole stencil: slot k is offset k
+        return b
+    return wp.int32(_load_row(class_rows, row + b))
+
+
 @functools.cache
 def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, breaks_in_compression: bool,
                       protected_points: bool, unroll: int = UNROLL,
@@ -76,7 +88,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     vectors = wp.types.matrix((unroll, 3), scalar)
     # the inner loop's loads and stores, without Warp's negative-index wrap (kernels/addressing.py)
     load_vec3, load_vec4, load_offset = point_load(vec3), point_load(vec4), point_load(wp.vec4i)
-    load_int, load_row = point_load(wp.int32), point_load(wp.int16)
+    load_int = point_load(wp.int32)
     load_stretch, store_stretch = slot_load(scalar), slot_store(scalar)
     load_flag, store_flag, load_partner = slot_load(wp.uint8), slot_store(wp.uint8), slot_load(wp.int32)
 
@@ -141,12 +153,18 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         f = vec3()
         newly = int(0)
         k = lane
-        # explicit: the next batch's partners are loaded while this batch's positions arrive
+        # The next batch's partners are loaded while this batch's positions arrive: stored
+        # (explicit), or, from the reference table, the slots' offset numbers and partners.
         next_partners = ints()
-        if wp.static(not stencil):
-            if count > 0:
-                for q in range(unroll):
-                    next_partners[q] = load_partner(partner, wp.min(lane + q * lanes, count - 1), i)
+        next_numbers = ints()
+        if count > 0:
+            for q in range(unroll):
+                b = wp.min(lane + q * lanes, count - 1)
+                if wp.static(references):
+                    next_numbers[q] = offset_number(b, count, stencil_size, class_rows, row)
+                    next_partners[q] = i + load_offset(offsets, next_numbers[q])[3]
+                elif wp.static(not stencil):
+                    next_partners[q] = load_partner(partner, b, i)
         while k < count:
             # Load `unroll` slots (k, k + lanes, ...), then their partners, then evaluate.
             slots = ints()
@@ -160,18 +178,15 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                 kq = k + q * lanes
                 b = wp.min(kq, count - 1)  # past the end: a valid slot, ignored
                 slots[q] = b
-                if wp.static(stencil):
-                    number = b  # a point with the whole stencil: slot k is offset k
-                    if count != stencil_size:
-                        number = wp.int32(load_row(class_rows, row + b))
-                    offset = load_offset(offsets, number)
+                if wp.static(references):
+                    ref = load_vec4(reference, next_numbers[q])
+                    x_j[q] = vec3(ref[0], ref[1], ref[2])
+                    r0_table[q] = ref[3]
+                    partners[q] = next_partners[q]
+                elif wp.static(stencil):
+                    offset = load_offset(offsets, offset_number(b, count, stencil_size, class_rows, row))
                     partners[q] = i + offset[3]
-                    if wp.static(references):
-                        ref = load_vec4(reference, number)
-                        x_j[q] = vec3(ref[0], ref[1], ref[2])
-                        r0_table[q] = ref[3]
-                    else:
-                        x_j[q] = cell_position(cell_shift(cell, offset), dims, coords)
+                    x_j[q] = cell_position(cell_shift(cell, offset), dims, coords)
                 else:
                     partners[q] = next_partners[q]
                 if kq < count:
@@ -193,9 +208,13 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                 if wp.static(not stencil):
                     x_j[q] = load_vec3(x0, partners[q])
                 u_j[q] = load_vec3(u, partners[q])
-            if wp.static(not stencil):
-                for q in range(unroll):
-                    next_partners[q] = load_partner(partner, wp.min(k + (unroll + q) * lanes, count - 1), i)
+            for q in range(unroll):
+                b = wp.min(k + (unroll + q) * lanes, count - 1)
+                if wp.static(references):
+                    next_numbers[q] = offset_number(b, count, stencil_size, class_rows, row)
+                    next_partners[q] = i + load_offset(offsets, next_numbers[q])[3]
+                elif wp.static(not stencil):
+                    next_partners[q] = load_partner(partner, b, i)
             for q in range(unroll):
                 if live[q] != 0:
                     j = partners[q]
