@@ -22,7 +22,7 @@ from .types import ModelArrays, StateArrays, vec3_of
 
 
 @functools.cache
-def integration_func(scalar, has_bc: bool):
+def integration_func(scalar, has_bc: bool, lanes: int):
     vec3 = vec3_of(scalar)
     largest = scalar(np.finfo(wp.dtype_to_numpy(scalar)).max)  # the largest finite value
 
@@ -35,13 +35,14 @@ def integration_func(scalar, has_bc: bool):
         bc_index: wp.array(dtype=wp.int32),
         bc_velocity: wp.array(dtype=vec3),
         bc_mask: wp.array(dtype=vec3),
-        lanes: wp.int32,
         dt: scalar,
         nonfinite: wp.array(dtype=wp.int32),
     ):
         n = v.shape[0]
         a = acc[i]
-        for lane in range(1, lanes):
+        # lanes fixed when compiled: the loop unrolls and its loads are issued together (H100, the
+        # base case: 2.007-2.020 -> 1.953-1.957 s, docs/performance.md)
+        for lane in range(1, wp.static(lanes)):
             a += acc[lane * n + i]
         vi = v[i] + a * dt
         if wp.static(has_bc):
@@ -61,13 +62,13 @@ def integration_func(scalar, has_bc: bool):
 
 
 @functools.cache
-def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool, counts: bool = False):
-    """Per point: the leapfrog update (`integrates`), then the relocation out of the cylinders
-    (`relocates`); with `counts`, a warp of its own leads the launch and writes the last row's
-    broken bonds and damage, where the structures' update ran beside the bond forces
-    (kernels/structure.py), and the points' threads follow it."""
+def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool, counts: bool = False, lanes: int = 1):
+    """Per point: the leapfrog update (`integrates`) of a(n) in `lanes` partial sums, then the
+    relocation out of the cylinders (`relocates`); with `counts`, a warp of its own leads the
+    launch and writes the last row's broken bonds and damage, where the structures' update ran
+    beside the bond forces (kernels/structure.py), and the points' threads follow it."""
     vec3 = vec3_of(scalar)
-    integrate_point = integration_func(scalar, has_bc)
+    integrate_point = integration_func(scalar, has_bc, lanes)
     relocate_point = relocation_func(scalar, has_bc)
 
     @wp.kernel(module="unique", enable_backward=False)
@@ -78,7 +79,6 @@ def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool,
         bc_index: wp.array(dtype=wp.int32),
         bc_velocity: wp.array(dtype=vec3),
         bc_mask: wp.array(dtype=vec3),
-        lanes: wp.int32,
         dt: scalar,
         x0: wp.array(dtype=vec3),
         center: wp.array(dtype=wp.vec3d),
@@ -101,7 +101,7 @@ def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool,
                 return
             i -= LEAD_THREADS
         if wp.static(integrates):
-            integrate_point(i, u, v, acc, bc_index, bc_velocity, bc_mask, lanes, dt, nonfinite)
+            integrate_point(i, u, v, acc, bc_index, bc_velocity, bc_mask, dt, nonfinite)
         if wp.static(relocates):
             relocate_point(i, x0, u, v, bc_index, bc_mask, center, axis, radius, point_mass_kg, dt64, inv_quantum,
                            push, contacts)
@@ -113,9 +113,9 @@ def _update_points(model: ModelArrays, state: StateArrays, lanes: int, dt_s: flo
                    relocates: bool, counts_every: int | None = None) -> None:
     c = model.cylinders
     counts = counts_every is not None
-    kernel = point_update_kernel(model.scalar, model.bc_index is not None, integrates, relocates, counts)
+    kernel = point_update_kernel(model.scalar, model.bc_index is not None, integrates, relocates, counts, int(lanes))
     launch(kernel, model.n_points + (LEAD_THREADS if counts else 0),
-           [state.u, state.v, state.acc, model.bc_index, model.bc_velocity, model.bc_mask, int(lanes), float(dt_s),
+           [state.u, state.v, state.acc, model.bc_index, model.bc_velocity, model.bc_mask, float(dt_s),
             model.x0, state.cylinder_center, c.axis, c.radius, model.point_mass_kg, float(dt_s),
             1.0 / model.push_quantum_kg_m],
            [state.nonfinite, state.cylinder_push, state.contacts,
