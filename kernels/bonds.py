@@ -65,7 +65,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                       protected_points: bool, unroll: int = UNROLL,
                       capped: bool = False, corrected: bool = False, stencil: bool = False, tail: bool = False,
                       fast_math: bool = False, references: bool = False, max_registers: int = 0,
-                      beside: bool = False):
+                      beside: bool = False, fixed_lanes: int = 0):
     """With `tail`, the thread that finishes last then runs the structures' update
     (kernels/structure.py), which needs the whole launch's broken-bond counts: one launch. With
     `beside`, the launch's first warp runs that update instead, alongside the bonds, leaving the
@@ -75,7 +75,8 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     `references` (stencil only), xi and |xi| come from the stencil's table per offset
     (warp_pd/stencil.py): no positions loaded, one square root a bond instead of two.
     `max_registers` (CUDA; 0: the compiler's choice) caps the registers a thread, for more
-    threads resident per multiprocessor."""
+    threads resident per multiprocessor. `fixed_lanes` builds in the lanes a point (0: the
+    launch's `given_lanes`), so that the slot arithmetic is by a constant."""
     references = references and stencil
     vec3 = vec3_of(scalar)
     vec4 = wp.types.vector(4, scalar)
@@ -120,7 +121,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         s_cap: scalar,
         first_point: wp.int32,
         points_here: wp.int32,
-        lanes: wp.int32,
+        given_lanes: wp.int32,
         slot: wp.int32,
         acc: wp.array(dtype=vec3),
         broken: wp.array(dtype=wp.int32),
@@ -132,6 +133,9 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         threads: wp.int32,
     ):
         t = wp.tid()
+        lanes = given_lanes
+        if wp.static(fixed_lanes > 0):  # H100: 1-2% a step on the ice case and the large blocks
+            lanes = wp.static(fixed_lanes)
         if wp.static(beside):
             if t < LEAD_THREADS:  # a warp of its own, so that no bond thread waits on it
                 if t == 0:
@@ -324,7 +328,8 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
                                corrected=m.bond_factor is not None, stencil=m.stencil is not None,
                                tail=update is not None and not beside, fast_math=plan.fast_math,
                                references=takes_reference_table(m),
-                               max_registers=CUDA_REGISTERS[m.scalar], beside=update is not None and beside)
+                               max_registers=CUDA_REGISTERS[m.scalar], beside=update is not None and beside,
+                               fixed_lanes=plan.lanes)
     if update is None:
         structures, (dt_s, every), leading = NO_STRUCTURES, (0.0, 1), 0
     elif not takes_tail(plan):
