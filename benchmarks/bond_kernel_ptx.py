@@ -3,7 +3,7 @@ to PTX for one architecture, and this counts its instructions, the 64-bit intege
 (index arithmetic), and the most frequent opcodes. Put another commit's wheel first on
 PYTHONPATH to compare two versions of the kernel.
 
-    python benchmarks/bond_kernel_ptx.py [--arch 90] [--stencil [--positions]] [--fast-math]
+    python benchmarks/bond_kernel_ptx.py [--arch 90] [--stencil [--positions]] [--fast-math] [--lanes 4]
 """
 import argparse
 import tempfile
@@ -23,11 +23,12 @@ ap.add_argument("--stencil", action="store_true", help="the stencil layout's ker
 ap.add_argument("--positions", action="store_true",
                 help="with --stencil: xi from the positions' tables (the CPU's), not the references per offset (CUDA's)")
 ap.add_argument("--fast-math", action="store_true", help="compiled as with numerics.fast_math")
+ap.add_argument("--lanes", type=int, default=1, help="threads a point, built into the kernel (the ice case: 4)")
 args = ap.parse_args()
 
 # the bench's blocks and the ice: float32, parabolic micromodulus, yield, breaks in tension and compression
 kernel = bond_force_kernel(wp.float32, True, True, True, True, False, stencil=args.stencil, fast_math=args.fast_math,
-                           references=not args.positions)
+                           references=not args.positions, lanes=args.lanes)
 path = wp.compile_aot_module(kernel.module, arch=args.arch, use_ptx=True, module_dir=tempfile.mkdtemp())[0]
 ptx = path.read_text()
 body = ptx[ptx.index(".entry"):]

@@ -65,7 +65,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                       protected_points: bool, unroll: int = UNROLL,
                       capped: bool = False, corrected: bool = False, stencil: bool = False, tail: bool = False,
                       fast_math: bool = False, references: bool = False, max_registers: int = 0,
-                      beside: bool = False, fixed_lanes: int = 0):
+                      beside: bool = False, lanes: int = 1):
     """With `tail`, the thread that finishes last then runs the structures' update
     (kernels/structure.py), which needs the whole launch's broken-bond counts: one launch. With
     `beside`, the launch's first warp runs that update instead, alongside the bonds, leaving the
@@ -75,8 +75,8 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     `references` (stencil only), xi and |xi| come from the stencil's table per offset
     (warp_pd/stencil.py): no positions loaded, one square root a bond instead of two.
     `max_registers` (CUDA; 0: the compiler's choice) caps the registers a thread, for more
-    threads resident per multiprocessor. `fixed_lanes` builds in the lanes a point (0: the
-    launch's `given_lanes`), so that the slot arithmetic is by a constant."""
+    threads resident per multiprocessor. `lanes`, the threads a point, is built in, so that the
+    slot arithmetic is by a constant (H100: 1-2% a step on the ice case and the large blocks)."""
     references = references and stencil
     vec3 = vec3_of(scalar)
     vec4 = wp.types.vector(4, scalar)
@@ -92,6 +92,20 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     load_int = point_load(wp.int32)
     load_stretch, store_stretch = slot_load(scalar), slot_store(scalar)
     load_flag, store_flag, load_partner = slot_load(wp.uint8), slot_store(wp.uint8), slot_load(wp.int32)
+
+    @wp.func
+    def next_slot(b: wp.int32, i: wp.int32, count: wp.int32, partner: wp.array2d(dtype=wp.int32),
+                  stencil_size: wp.int32, offsets: wp.array(dtype=wp.vec4i), class_rows: wp.array(dtype=wp.int16),
+                  row: wp.int32):
+        """(offset number, partner) of point i's slot b, as a batch ahead needs them: the stored
+        partner (explicit; number 0), or both from the stencil's tables (`references`); (0, 0)
+        where the slot's offset is looked up as its positions are (the stencil without the table)."""
+        if wp.static(references):
+            number = offset_number(b, count, stencil_size, class_rows, row)
+            return number, i + load_offset(offsets, number)[3]
+        if wp.static(not stencil):
+            return 0, load_partner(partner, b, i)
+        return 0, 0
 
     @wp.kernel(module="unique", enable_backward=False, module_options={"fast_math": fast_math},
                cuda_max_registers=max_registers or None)
@@ -121,7 +135,6 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         s_cap: scalar,
         first_point: wp.int32,
         points_here: wp.int32,
-        given_lanes: wp.int32,
         slot: wp.int32,
         acc: wp.array(dtype=vec3),
         broken: wp.array(dtype=wp.int32),
@@ -133,9 +146,6 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         threads: wp.int32,
     ):
         t = wp.tid()
-        lanes = given_lanes
-        if wp.static(fixed_lanes > 0):  # H100: 1-2% a step on the ice case and the large blocks
-            lanes = wp.static(fixed_lanes)
         if wp.static(beside):
             if t < LEAD_THREADS:  # a warp of its own, so that no bond thread waits on it
                 if t == 0:
@@ -157,18 +167,15 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         f = vec3()
         newly = int(0)
         k = lane
-        # The next batch's partners are loaded while this batch's positions arrive: stored
-        # (explicit), or, from the reference table, the slots' offset numbers and partners.
+        # The next batch's partners are loaded while this batch's positions arrive.
         next_partners = ints()
         next_numbers = ints()
         if count > 0:
             for q in range(unroll):
-                b = wp.min(lane + q * lanes, count - 1)
-                if wp.static(references):
-                    next_numbers[q] = offset_number(b, count, stencil_size, class_rows, row)
-                    next_partners[q] = i + load_offset(offsets, next_numbers[q])[3]
-                elif wp.static(not stencil):
-                    next_partners[q] = load_partner(partner, b, i)
+                number, j = next_slot(wp.min(lane + q * lanes, count - 1), i, count, partner, stencil_size,
+                                      offsets, class_rows, row)
+                next_numbers[q] = number
+                next_partners[q] = j
         while k < count:
             # Load `unroll` slots (k, k + lanes, ...), then their partners, then evaluate.
             slots = ints()
@@ -213,12 +220,10 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                     x_j[q] = load_vec3(x0, partners[q])
                 u_j[q] = load_vec3(u, partners[q])
             for q in range(unroll):
-                b = wp.min(k + (unroll + q) * lanes, count - 1)
-                if wp.static(references):
-                    next_numbers[q] = offset_number(b, count, stencil_size, class_rows, row)
-                    next_partners[q] = i + load_offset(offsets, next_numbers[q])[3]
-                elif wp.static(not stencil):
-                    next_partners[q] = load_partner(partner, b, i)
+                number, j = next_slot(wp.min(k + (unroll + q) * lanes, count - 1), i, count, partner, stencil_size,
+                                      offsets, class_rows, row)
+                next_numbers[q] = number
+                next_partners[q] = j
             for q in range(unroll):
                 if live[q] != 0:
                     j = partners[q]
@@ -329,7 +334,7 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
                                tail=update is not None and not beside, fast_math=plan.fast_math,
                                references=takes_reference_table(m),
                                max_registers=CUDA_REGISTERS[m.scalar], beside=update is not None and beside,
-                               fixed_lanes=plan.lanes)
+                               lanes=plan.lanes)
     if update is None:
         structures, (dt_s, every), leading = NO_STRUCTURES, (0.0, 1), 0
     elif not takes_tail(plan):
@@ -345,7 +350,7 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
     def launch_range(part):
         lo, hi = bounds[part], bounds[part + 1]
         threads = (hi - lo) * plan.lanes
-        launch(kernel, leading + threads, inputs + [lo, hi - lo, plan.lanes, part],
+        launch(kernel, leading + threads, inputs + [lo, hi - lo, part],
                outputs + [structures, float(dt_s), int(every), threads], m.device, state)
 
     launch_together(plan.pool, launch_range, range(len(bounds) - 1))
