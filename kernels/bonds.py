@@ -34,7 +34,7 @@ from .packets import pack_kernels, packet_force_kernel, packet_stretch_of
 from .pairs import pair_force_kernel
 from .stencil import cell_class, cell_shift, lattice_cell, position_func
 from .structure import LEAD_THREADS, NO_STRUCTURES, Structures, advance_func, structures_of
-from .types import BROKEN_BELOW, BROKEN_STRETCH, ModelArrays, StateArrays, held_elastic, quotient_of, vec3_of
+from .types import BROKEN_BELOW, BROKEN_STRETCH, ModelArrays, StateArrays, held_elastic, vec3_of
 
 
 # Slots a thread loads before it evaluates any of them: independent gathers in flight hide
@@ -166,6 +166,15 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
             row = cell_class(cell, dims, class_step) * stencil_size
         f = vec3()
         newly = int(0)
+        # At s = 0 = s_p a bond breaks only if s_0 <= 0 or s_c >= 0 and yields only if s_Y < 0,
+        # so with the thresholds a material has, a bond at rest does nothing (its c finite).
+        rest_is_quiet = True
+        if wp.static(damage):
+            rest_is_quiet = s0 > scalar(0.0)
+            if wp.static(breaks_in_compression):
+                rest_is_quiet = rest_is_quiet and sc < scalar(0.0)
+        if wp.static(plastic):
+            rest_is_quiet = rest_is_quiet and s_yield >= scalar(0.0)
         k = lane
         # The next batch's partners are loaded while this batch's positions arrive.
         next_partners = ints()
@@ -229,59 +238,73 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                     j = partners[q]
                     b = slots[q]
                     eta = u_j[q] - u_i
+                    xi = vec3()
+                    r0 = scalar(0.0)
                     if wp.static(references):
                         xi = x_j[q]
                         r0 = r0_table[q]
-                        y = xi + eta
-                        r = wp.length(y)
-                        # the table's r0 need not be |xi| as rounded here: (r^2 - r0^2) / (r0 (r + r0)),
-                        # r^2 - r0^2 = eta . (xi + y), is exactly 0 at rest (and has no cancellation)
-                        s = quotient_of(wp.dot(eta, xi + y), r0 * (r + r0))
                     else:
                         xi = x_j[q] - xi_i
                         r0 = wp.length(xi)
-                        y = xi + eta
-                        r = wp.length(y)
-                        s = quotient_of(r - r0, r0)
-                    broke = False
-                    elastic = s
-                    if pushes_only[q] != 0:
-                        # Broken: no pull; a push of at most the intact bond's largest, c s_cap.
-                        elastic = wp.max(wp.min(s, scalar(0.0)), -s_cap)
-                    else:
-                        if wp.static(damage):
-                            broke = s >= s0
-                            if wp.static(breaks_in_compression):
-                                broke = broke or s <= sc
-                            if wp.static(protected_points):
-                                if unbreakable[i] != wp.uint8(0) or unbreakable[j] != wp.uint8(0):
-                                    broke = False
-                            if broke:
-                                if wp.static(in_stretch):
-                                    store_stretch(plastic_stretch, b, i, scalar(BROKEN_STRETCH))
-                                else:
-                                    store_flag(alive, b, i, wp.uint8(0))
-                                newly += 1
-                        if wp.static(plastic):
-                            if not broke:
-                                sp = sp_old[q]
-                                # Ice yields only in compression: s_p follows s so that s - s_p = -s_Y.
-                                if s - sp < -s_yield:
-                                    if not held_elastic(unbreakable, i, j, wp.static(protected_points)):
-                                        sp = s + s_yield
-                                        store_stretch(plastic_stretch, b, i, sp)
-                                elastic = s - sp
-                    if not broke:
+                    y = xi + eta
+                    r = wp.length(y)
+                    # s = numerator / denominator; the table's r0 need not be |xi| as rounded here:
+                    # (r^2 - r0^2) / (r0 (r + r0)), r^2 - r0^2 = eta . (xi + y), exactly 0 at rest
+                    numerator = r - r0
+                    denominator = r0
+                    if wp.static(references):
+                        numerator = wp.dot(eta, xi + y)
+                        denominator = r0 * (r + r0)
+                    # At rest (s = 0, no plastic stretch) a bond pulls nothing and neither breaks nor
+                    # yields (rest_is_quiet): skipped, the same bits. CUDA's exactly rounded division
+                    # also sends a zero numerator through its slow path, and most bonds of a body
+                    # at rest, or of the far field of one in motion, have s = 0 exactly.
+                    moving = numerator != scalar(0.0)
+                    if wp.static(plastic):
+                        moving = moving or sp_old[q] != scalar(0.0)
+                    if wp.static(capped):
+                        if pushes_only[q] != 0:  # a broken bond in tension (s >= 0) does nothing either
+                            moving = numerator < scalar(0.0)
+                    if moving or not rest_is_quiet:
+                        s = numerator / denominator
+                        broke = False
+                        elastic = s
+                        if pushes_only[q] != 0:
+                            # Broken: no pull; a push of at most the intact bond's largest, c s_cap.
+                            elastic = wp.max(wp.min(s, scalar(0.0)), -s_cap)
+                        else:
+                            if wp.static(damage):
+                                broke = s >= s0
+                                if wp.static(breaks_in_compression):
+                                    broke = broke or s <= sc
+                                if wp.static(protected_points):
+                                    if unbreakable[i] != wp.uint8(0) or unbreakable[j] != wp.uint8(0):
+                                        broke = False
+                                if broke:
+                                    if wp.static(in_stretch):
+                                        store_stretch(plastic_stretch, b, i, scalar(BROKEN_STRETCH))
+                                    else:
+                                        store_flag(alive, b, i, wp.uint8(0))
+                                    newly += 1
+                            if wp.static(plastic):
+                                if not broke:
+                                    sp = sp_old[q]
+                                    # Ice yields only in compression: s_p follows s so that s - s_p = -s_Y.
+                                    if s - sp < -s_yield:
+                                        if not held_elastic(unbreakable, i, j, wp.static(protected_points)):
+                                            sp = s + s_yield
+                                            store_stretch(plastic_stretch, b, i, sp)
+                                    elastic = s - sp
                         c = c0
                         if wp.static(parabolic):
                             c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
                         if wp.static(corrected):
                             c = c * load_stretch(bond_factor, b, i)  # surface correction (kernels/surface.py)
                         pull = c * elastic * volume
-                        if r > scalar(0.0):
-                            # at rest pull = 0, which adds +-0: f stays the same bits without it
-                            if pull != scalar(0.0):
-                                f += (pull / r) * y
+                        # selected, not branched to (H100: 1.3-2.6% on the large blocks): a broken bond
+                        # adds nothing, nor does pull = 0 (+-0 would not change f's bits), rare here
+                        adds = (not broke) and r > scalar(0.0) and pull != scalar(0.0)
+                        f = wp.where(adds, f + (pull / r) * y, f)
             k += unroll * lanes
         acc[lane * (acc.shape[0] / lanes) + i] = f * inv_density
         if wp.static(damage):

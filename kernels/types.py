@@ -1,7 +1,7 @@
 """Scalar and vector types for the two supported precisions, and the shapes of the model and
 state the launchers take (structural types, so that kernels/ depends on Warp alone)."""
 
-from typing import Any, Protocol
+from typing import Protocol
 
 import warp as wp
 
@@ -25,17 +25,6 @@ def held_elastic(mark: wp.array(dtype=wp.uint8), i: int, j: int, zones: bool) ->
     if not zones:
         return False
     return mark[i] == wp.uint8(HELD_ELASTIC) or mark[j] == wp.uint8(HELD_ELASTIC)
-
-
-@wp.func
-def quotient_of(a: Any, b: Any):
-    """a / b for b > 0, with a zero a taken as its own quotient (the same bits, sign included):
-    CUDA's exactly rounded division sends a zero numerator through its slow path, and every
-    bond of a body at rest divides 0."""
-    q = a
-    if a != type(a)(0.0):
-        q = a / b
-    return q
 
 
 def vec3_of(scalar):

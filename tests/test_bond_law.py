@@ -68,6 +68,24 @@ def test_compressive_failure_exactly_at_sc(device):
     assert state.broken_count.numpy().tolist() == [1, 1]
 
 
+@pytest.mark.parametrize("threshold", ["s0", "sc"])
+def test_bond_at_rest_breaks_where_the_law_says_so(device, threshold):
+    """The kernel skips a bond at s = 0 = s_p only where the law leaves it alone there. With a
+    threshold moved to 0, s = 0 meets it (Eq 8: s >= s_0; s <= s_c), so the bond at rest breaks."""
+    sim = two_points(device, kernel="directed")
+    setattr(sim.model, threshold, 0.0)
+    assert bond_force(sim, 0.0) == 0.0
+    assert sim.state.broken_total.numpy().sum() == 2  # both directions
+
+
+def test_bond_at_rest_keeps_its_plastic_stretch_force(device):
+    """At rest (s = 0) a bond that has yielded still pushes back: f = c (s - s_p) V with s_p < 0."""
+    sim = two_points(device, kernel="directed")
+    sy = sim.model.s_yield
+    assert bond_force(sim, -2.0 * sy) == pytest.approx(-sy, rel=1e-6)  # yields to s_p = -s_Y
+    assert bond_force(sim, 0.0) == pytest.approx(sy, rel=1e-6)  # s - s_p = +s_Y at rest
+
+
 def test_never_rule_keeps_compressed_bonds(device):
     sim = two_points(device, rule="never")
     model, state = sim.model, sim.state
