@@ -9,7 +9,8 @@ that the sum comes out the same whatever the order of the threads. A point of a 
 moves only in the components its set leaves free (a fixed point not at all), and only that
 part of the shift counts towards the force.
 
-The relocation is per point: kernels/integrate.py runs it in the integrator's kernel, or alone.
+The relocation is per point: kernels/integrate.py runs it in the integrator's kernel, or alone;
+the cylinders' count is fixed when it is compiled, so that their values are loaded with the point's.
 """
 
 import functools
@@ -21,62 +22,57 @@ from .types import vec3_of
 
 
 @functools.cache
-def relocation_func(scalar, has_bc: bool):
-    """relocate_point(i, ...): point i out of every cylinder, its push added to the sums."""
+def relocation_func(scalar, cylinders: int):
+    """relocated(x_i, u_i, free, centers, axes, radii, ...) -> the shift [m] that moves point i
+    (reference x_i, displacement u_i) out of every cylinder, its push added to the sums; zero
+    where it touches none. `free` (1 per component it may move in) is the point's boundary set's
+    complement; the `cylinders` cylinders' centres, axes and radii come loaded, by
+    `cylinder_loads`, so that their loads go out with the point's own."""
     vec3 = vec3_of(scalar)
+    rows = wp.types.matrix((cylinders, 3), wp.float64)
+    values = wp.types.vector(cylinders, wp.float64)
 
     @wp.func
-    def relocate_point(
-        i: int,
-        x0: wp.array(dtype=vec3),
-        u: wp.array(dtype=vec3),
-        v: wp.array(dtype=vec3),
-        bc_index: wp.array(dtype=wp.int32),
-        bc_mask: wp.array(dtype=vec3),
-        center: wp.array(dtype=wp.vec3d),
-        axis: wp.array(dtype=wp.vec3d),
-        radius: wp.array(dtype=wp.float64),
+    def relocated(
+        x_i: vec3,
+        u_i: vec3,
+        free: wp.vec3d,
+        centers: rows,
+        axes: rows,
+        radii: values,
         point_mass_kg: wp.float64,
-        dt: wp.float64,
         inv_quantum: wp.float64,
         push: wp.array(dtype=wp.int64),
         contacts: wp.array(dtype=wp.int32),
     ):
+        moved = wp.vec3d()
         # Most points are far from every cylinder: tell those in float32 first and only the rest
         # in float64. The margin, 1 mm + 1e-5 of the coordinates' size, is ~100 times the float32
         # round-off of the radial distance (a few ulp of the coordinates, 6e-8 of their size each),
         # so a point it leaves out is outside in float64 too, and the contacts are the same.
-        y32 = wp.vec3f(x0[i]) + wp.vec3f(u[i])
+        y32 = wp.vec3f(x_i) + wp.vec3f(u_i)
         size = wp.abs(y32[0]) + wp.abs(y32[1]) + wp.abs(y32[2])
         near = int(0)
-        for b in range(center.shape[0]):
-            c32 = wp.vec3f(center[b])
+        for b in range(wp.static(cylinders)):
+            c32 = wp.vec3f(centers[b])
             rel32 = y32 - c32
-            a32 = wp.vec3f(axis[b])
+            a32 = wp.vec3f(axes[b])
             radial32 = rel32 - wp.dot(rel32, a32) * a32
-            reach = wp.float32(radius[b]) + wp.float32(1.0e-3) + wp.float32(1.0e-5) * (
+            reach = wp.float32(radii[b]) + wp.float32(1.0e-3) + wp.float32(1.0e-5) * (
                 size + wp.abs(c32[0]) + wp.abs(c32[1]) + wp.abs(c32[2]))
             if wp.length_sq(radial32) < reach * reach:
                 near = 1
-        if near == 0:
-            return
-        free = wp.vec3d(1.0, 1.0, 1.0)
-        if wp.static(has_bc):
-            b_set = bc_index[i]
-            if b_set >= 0:
-                free = free - wp.vec3d(bc_mask[b_set])
-                if wp.length_sq(free) == wp.float64(0.0):
-                    return
+        if near == 0 or wp.length_sq(free) == wp.float64(0.0):
+            return moved
         # In float64: in float32, x0 + u would round positions to ~1e-6 m at x0 ~ 10 m, a
         # sizeable share of one step's penetration (v0 dt = 5e-5 m in the ice case).
-        y = wp.vec3d(x0[i]) + wp.vec3d(u[i])
-        moved = wp.vec3d()
-        for b in range(center.shape[0]):
-            rel = y + moved - center[b]
-            a = axis[b]
+        y = wp.vec3d(x_i) + wp.vec3d(u_i)
+        for b in range(wp.static(cylinders)):
+            rel = y + moved - centers[b]
+            a = axes[b]
             radial = rel - wp.dot(rel, a) * a
             d0 = wp.length(radial)
-            R = radius[b]
+            R = radii[b]
             if d0 < R:
                 n = wp.vec3d(0.0)
                 if d0 > wp.float64(0.0):
@@ -90,8 +86,27 @@ def relocation_func(scalar, has_bc: bool):
                 for k in range(3):
                     wp.atomic_add(push, 3 * b + k, push_quanta(load[k], inv_quantum))
                 wp.atomic_add(contacts, b, 1)
-        if wp.length_sq(moved) > wp.float64(0.0):
-            u[i] = u[i] + vec3(moved)
-            v[i] = v[i] + vec3(moved / dt)
+        return moved
 
-    return relocate_point
+    return relocated
+
+
+@functools.cache
+def cylinder_loads(cylinders: int):
+    """The cylinders' centres, axes and radii as three values of a thread."""
+    rows = wp.types.matrix((cylinders, 3), wp.float64)
+    values = wp.types.vector(cylinders, wp.float64)
+
+    @wp.func
+    def load_cylinders(center: wp.array(dtype=wp.vec3d), axis: wp.array(dtype=wp.vec3d),
+                       radius: wp.array(dtype=wp.float64)):
+        centers = rows()
+        axes = rows()
+        radii = values()
+        for b in range(wp.static(cylinders)):
+            centers[b] = center[b]
+            axes[b] = axis[b]
+            radii[b] = radius[b]
+        return centers, axes, radii
+
+    return load_cylinders

@@ -15,61 +15,50 @@ import functools
 import numpy as np
 import warp as wp
 
-from .contact import relocation_func
+from .contact import cylinder_loads, relocation_func
 from .launch import launch
 from .structure import LEAD_THREADS, NO_STRUCTURES, Structures, record_counts_of_last_step, structures_of
 from .types import ModelArrays, StateArrays, vec3_of
 
 
 @functools.cache
-def integration_func(scalar, has_bc: bool, lanes: int):
+def integration_func(scalar, has_bc: bool):
     vec3 = vec3_of(scalar)
     largest = scalar(np.finfo(wp.dtype_to_numpy(scalar)).max)  # the largest finite value
 
     @wp.func
-    def integrate_point(
-        i: int,
-        u: wp.array(dtype=vec3),
-        v: wp.array(dtype=vec3),
-        acc: wp.array(dtype=vec3),
-        bc_index: wp.array(dtype=wp.int32),
-        bc_velocity: wp.array(dtype=vec3),
-        bc_mask: wp.array(dtype=vec3),
-        dt: scalar,
-        nonfinite: wp.array(dtype=wp.int32),
-    ):
-        n = v.shape[0]
-        a = acc[i]
-        # lanes fixed when compiled: the loop unrolls and its loads are issued together (H100, the
-        # base case: 2.007-2.020 -> 1.953-1.957 s, docs/performance.md)
-        for lane in range(1, wp.static(lanes)):
-            a += acc[lane * n + i]
-        vi = v[i] + a * dt
+    def integrate_point(a: vec3, v_i: vec3, u_i: vec3, prescribed: bool, mask: vec3, velocity: vec3, dt: scalar,
+                        nonfinite: wp.array(dtype=wp.int32)):
+        """(v(n+1/2), u(n+1)) of a point from a(n), v(n-1/2), u(n) and its boundary set's
+        prescribed components (`mask`, 1 where prescribed) and velocity."""
+        vi = v_i + a * dt
         if wp.static(has_bc):
-            b = bc_index[i]
-            if b >= 0:
-                m = bc_mask[b]
-                vi = wp.cw_mul(m, bc_velocity[b]) + wp.cw_mul(vec3(scalar(1.0)) - m, vi)
-        ui = u[i] + vi * dt
-        v[i] = vi
-        u[i] = ui
+            if prescribed:
+                vi = wp.cw_mul(mask, velocity) + wp.cw_mul(vec3(scalar(1.0)) - mask, vi)
+        ui = u_i + vi * dt
         # A NaN or inf anywhere reaches u within a step or two: flag it for the host. |x| <= the
         # largest finite value is isfinite(x) (a NaN compares false), without its library call.
         if not (wp.abs(ui[0]) <= largest and wp.abs(ui[1]) <= largest and wp.abs(ui[2]) <= largest):
             nonfinite[0] = 1
+        return vi, ui
 
     return integrate_point
 
 
 @functools.cache
-def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool, counts: bool = False, lanes: int = 1):
+def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool, counts: bool = False, lanes: int = 1,
+                        cylinders: int = 0):
     """Per point: the leapfrog update (`integrates`) of a(n) in `lanes` partial sums, then the
-    relocation out of the cylinders (`relocates`); with `counts`, a warp of its own leads the
-    launch and writes the last row's broken bonds and damage, where the structures' update ran
-    beside the bond forces (kernels/structure.py), and the points' threads follow it."""
+    relocation out of the `cylinders` cylinders (`relocates`); with `counts`, a warp of its own
+    leads the launch and writes the last row's broken bonds and damage, where the structures'
+    update ran beside the bond forces (kernels/structure.py), and the points' threads follow it.
+    Every load a point needs but its boundary set's is issued first, together, and u and v are
+    stored once: a chain of dependent loads over a fraction of a wave is this kernel's time."""
     vec3 = vec3_of(scalar)
-    integrate_point = integration_func(scalar, has_bc, lanes)
-    relocate_point = relocation_func(scalar, has_bc)
+    integrate_point = integration_func(scalar, has_bc)
+    if relocates:
+        relocated = relocation_func(scalar, cylinders)
+        load_cylinders = cylinder_loads(cylinders)
 
     @wp.kernel(module="unique", enable_backward=False)
     def integrate(
@@ -100,11 +89,46 @@ def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool,
                     record_counts_of_last_step(structures, every)
                 return
             i -= LEAD_THREADS
+        n = u.shape[0]
+        a = vec3()
+        v_i = vec3()
         if wp.static(integrates):
-            integrate_point(i, u, v, acc, bc_index, bc_velocity, bc_mask, dt, nonfinite)
+            a = acc[i]
+            # lanes fixed when compiled: the loop unrolls and its loads are issued together (H100, the
+            # base case: 2.007-2.020 -> 1.953-1.957 s, docs/performance.md)
+            for lane in range(1, wp.static(lanes)):
+                a += acc[lane * n + i]
+            v_i = v[i]
+        u_i = u[i]
+        b_set = int(-1)
+        if wp.static(has_bc):
+            b_set = bc_index[i]
         if wp.static(relocates):
-            relocate_point(i, x0, u, v, bc_index, bc_mask, center, axis, radius, point_mass_kg, dt64, inv_quantum,
-                           push, contacts)
+            x_i = x0[i]
+            centers, axes, radii = load_cylinders(center, axis, radius)
+        mask = vec3()
+        velocity = vec3()
+        if b_set >= 0:
+            mask = bc_mask[b_set]
+            if wp.static(integrates):
+                velocity = bc_velocity[b_set]
+        vi = v_i
+        ui = u_i
+        if wp.static(integrates):
+            vi, ui = integrate_point(a, v_i, u_i, b_set >= 0, mask, velocity, dt, nonfinite)
+        moved = wp.vec3d()
+        if wp.static(relocates):
+            free = wp.vec3d(1.0, 1.0, 1.0) - wp.vec3d(mask)
+            moved = relocated(x_i, ui, free, centers, axes, radii, point_mass_kg, inv_quantum, push, contacts)
+        shifted = wp.length_sq(moved) > wp.float64(0.0)
+        if shifted:
+            ui = ui + vec3(moved)
+            if not wp.static(integrates):
+                vi = v[i]
+            vi = vi + vec3(moved / dt64)
+        if wp.static(integrates) or shifted:
+            v[i] = vi
+            u[i] = ui
 
     return integrate
 
@@ -113,7 +137,8 @@ def _update_points(model: ModelArrays, state: StateArrays, lanes: int, dt_s: flo
                    relocates: bool, counts_every: int | None = None) -> None:
     c = model.cylinders
     counts = counts_every is not None
-    kernel = point_update_kernel(model.scalar, model.bc_index is not None, integrates, relocates, counts, int(lanes))
+    kernel = point_update_kernel(model.scalar, model.bc_index is not None, integrates, relocates, counts, int(lanes),
+                                 c.count if relocates else 0)
     launch(kernel, model.n_points + (LEAD_THREADS if counts else 0),
            [state.u, state.v, state.acc, model.bc_index, model.bc_velocity, model.bc_mask, float(dt_s),
             model.x0, state.cylinder_center, c.axis, c.radius, model.point_mass_kg, float(dt_s),
