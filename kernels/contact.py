@@ -21,16 +21,29 @@ from .fixed_point import push_quanta
 from .types import vec3_of
 
 
+# Cylinders whose centres, axes and radii a thread holds in registers, loaded with the point's own
+# values (7 doubles each: 62 registers a thread with one, 78 with two, 242 with eight for the
+# float32 point update on sm_90); a scene with more reads them where they are used.
+HELD_CYLINDERS = 2
+
+
+def cylinder_types(cylinders: int):
+    """The types of the cylinders' centres and axes, and of their radii, as a thread holds them:
+    registers (`cylinder_loads`) up to HELD_CYLINDERS, else the arrays themselves."""
+    if cylinders <= HELD_CYLINDERS:
+        return wp.types.matrix((cylinders, 3), wp.float64), wp.types.vector(cylinders, wp.float64)
+    return wp.array(dtype=wp.vec3d), wp.array(dtype=wp.float64)
+
+
 @functools.cache
 def relocation_func(scalar, cylinders: int):
     """relocated(x_i, u_i, free, centers, axes, radii, ...) -> the shift [m] that moves point i
     (reference x_i, displacement u_i) out of every cylinder, its push added to the sums; zero
     where it touches none. `free` (1 per component it may move in) is the point's boundary set's
-    complement; the `cylinders` cylinders' centres, axes and radii come loaded, by
-    `cylinder_loads`, so that their loads go out with the point's own."""
+    complement; the `cylinders` cylinders' centres, axes and radii are held as `cylinder_types`
+    says, so that their loads go out with the point's own."""
     vec3 = vec3_of(scalar)
-    rows = wp.types.matrix((cylinders, 3), wp.float64)
-    values = wp.types.vector(cylinders, wp.float64)
+    rows, values = cylinder_types(cylinders)
 
     @wp.func
     def relocated(
@@ -53,7 +66,7 @@ def relocation_func(scalar, cylinders: int):
         y32 = wp.vec3f(x_i) + wp.vec3f(u_i)
         size = wp.abs(y32[0]) + wp.abs(y32[1]) + wp.abs(y32[2])
         near = int(0)
-        for b in range(wp.static(cylinders)):
+        for b in range(len(radii)):  # unrolled where held in registers
             c32 = wp.vec3f(centers[b])
             rel32 = y32 - c32
             a32 = wp.vec3f(axes[b])
@@ -67,7 +80,7 @@ def relocation_func(scalar, cylinders: int):
         # In float64: in float32, x0 + u would round positions to ~1e-6 m at x0 ~ 10 m, a
         # sizeable share of one step's penetration (v0 dt = 5e-5 m in the ice case).
         y = wp.vec3d(x_i) + wp.vec3d(u_i)
-        for b in range(wp.static(cylinders)):
+        for b in range(len(radii)):  # unrolled where held in registers
             rel = y + moved - centers[b]
             a = axes[b]
             radial = rel - wp.dot(rel, a) * a
@@ -93,9 +106,8 @@ def relocation_func(scalar, cylinders: int):
 
 @functools.cache
 def cylinder_loads(cylinders: int):
-    """The cylinders' centres, axes and radii as three values of a thread."""
-    rows = wp.types.matrix((cylinders, 3), wp.float64)
-    values = wp.types.vector(cylinders, wp.float64)
+    """The cylinders' centres, axes and radii as three values of a thread (up to HELD_CYLINDERS)."""
+    rows, values = cylinder_types(cylinders)
 
     @wp.func
     def load_cylinders(center: wp.array(dtype=wp.vec3d), axis: wp.array(dtype=wp.vec3d),

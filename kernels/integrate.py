@@ -15,7 +15,7 @@ import functools
 import numpy as np
 import warp as wp
 
-from .contact import cylinder_loads, relocation_func
+from .contact import HELD_CYLINDERS, cylinder_loads, relocation_func
 from .launch import launch
 from .structure import LEAD_THREADS, NO_STRUCTURES, Structures, record_counts_of_last_step, structures_of
 from .types import ModelArrays, StateArrays, vec3_of
@@ -58,7 +58,7 @@ def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool,
     integrate_point = integration_func(scalar, has_bc)
     if relocates:
         relocated = relocation_func(scalar, cylinders)
-        load_cylinders = cylinder_loads(cylinders)
+        load_cylinders = cylinder_loads(min(cylinders, HELD_CYLINDERS))
 
     @wp.kernel(module="unique", enable_backward=False)
     def integrate(
@@ -105,7 +105,10 @@ def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool,
             b_set = bc_index[i]
         if wp.static(relocates):
             x_i = x0[i]
-            centers, axes, radii = load_cylinders(center, axis, radius)
+            if wp.static(cylinders <= HELD_CYLINDERS):
+                centers, axes, radii = load_cylinders(center, axis, radius)
+            else:
+                centers, axes, radii = center, axis, radius
         mask = vec3()
         velocity = vec3()
         if b_set >= 0:

@@ -200,3 +200,37 @@ def test_every_point_inside_is_relocated_far_from_the_origin(device, origin):
     state.contacts.zero_()
     relocate_into_cylinders(model, state, 1e-4)
     assert int(state.contacts.numpy()[0]) == inside
+
+
+@pytest.mark.parametrize("count", [1, 2, 3])
+def test_each_cylinder_relocates_the_points_inside_it(device, count):
+    """One or two cylinders (held in registers) or three (read from their arrays, kernels/contact.py):
+    every point with d0 < R of a cylinder is moved out to its surface, d = R (Eq 12-13), and counted
+    for that cylinder. The cylinders are 0.3 m apart, more than 2 R: no point is inside two."""
+    from warp_pd.kernels.integrate import relocate_into_cylinders
+
+    radius, dx = 0.12, 0.05
+    centers = np.array([[0.213 + 0.3 * k, 0.187, 0.0] for k in range(count)])
+    cfg = make_scenario(
+        body={"points": [20, 8, 2], "spacing_m": dx, "horizon_ratio": 1.0},
+        cylinders={f"pin{k}": {"diameter_m": 2 * radius, "axis": [0.0, 0.0, 1.0],
+                               "center_m": (c + [10.0, 0.0, 0.0]).tolist(), "speed_m_s": 0.0}
+                   for k, c in enumerate(centers)},
+    )
+    sim = Sim(cfg, device)
+    model, state = sim.model, sim.state
+    state.cylinder_center.assign(centers)  # through the body: it may not start there
+    x0 = model.x0_host.astype(np.float32).astype(np.float64)
+
+    def distance(y, c):  # from the vertical axis through c
+        return np.linalg.norm((y - c)[:, :2], axis=1)
+
+    inside = [int((distance(x0, c) < radius).sum()) for c in centers]
+    assert min(inside) > 0
+    state.contacts.zero_()
+    relocate_into_cylinders(model, state, 1e-4)
+    assert state.contacts.numpy().tolist() == inside
+    y = x0 + state.u.numpy().astype(np.float64)
+    for c in centers:
+        # the shift is computed in float64 and stored in float32: ~1e-7 m at coordinates < 1 m
+        assert distance(y, c).min() >= radius - 1e-6
