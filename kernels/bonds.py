@@ -238,27 +238,28 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                     j = partners[q]
                     b = slots[q]
                     eta = u_j[q] - u_i
-                    xi = vec3()
-                    r0 = scalar(0.0)
+                    # s = numerator / denominator
                     if wp.static(references):
                         xi = x_j[q]
                         r0 = r0_table[q]
+                        y = xi + eta
+                        r = wp.length(y)
+                        # the table's r0 need not be |xi| as rounded here: (r^2 - r0^2) / (r0 (r + r0)),
+                        # r^2 - r0^2 = eta . (xi + y), is exactly 0 at rest (and has no cancellation)
+                        numerator = wp.dot(eta, xi + y)
+                        denominator = r0 * (r + r0)
                     else:
                         xi = x_j[q] - xi_i
                         r0 = wp.length(xi)
-                    y = xi + eta
-                    r = wp.length(y)
-                    # s = numerator / denominator; the table's r0 need not be |xi| as rounded here:
-                    # (r^2 - r0^2) / (r0 (r + r0)), r^2 - r0^2 = eta . (xi + y), exactly 0 at rest
-                    numerator = r - r0
-                    denominator = r0
-                    if wp.static(references):
-                        numerator = wp.dot(eta, xi + y)
-                        denominator = r0 * (r + r0)
+                        y = xi + eta
+                        r = wp.length(y)
+                        numerator = r - r0
+                        denominator = r0
                     # At rest (s = 0, no plastic stretch) a bond pulls nothing and neither breaks nor
                     # yields (rest_is_quiet): skipped, the same bits. CUDA's exactly rounded division
-                    # also sends a zero numerator through its slow path, and most bonds of a body
-                    # at rest, or of the far field of one in motion, have s = 0 exactly.
+                    # would also send its zero numerator through the slow path. Every bond of a body
+                    # at rest has s = 0 (the bench's ice case is timed so); in the base case in
+                    # contact, 6% of them do (docs/performance.md).
                     moving = numerator != scalar(0.0)
                     if wp.static(plastic):
                         moving = moving or sp_old[q] != scalar(0.0)

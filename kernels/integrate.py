@@ -58,7 +58,8 @@ def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool,
     integrate_point = integration_func(scalar, has_bc)
     if relocates:
         relocated = relocation_func(scalar, cylinders)
-        load_cylinders = cylinder_loads(min(cylinders, HELD_CYLINDERS))
+        if cylinders <= HELD_CYLINDERS:
+            load_cylinders = cylinder_loads(cylinders)
 
     @wp.kernel(module="unique", enable_backward=False)
     def integrate(
