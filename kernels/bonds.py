@@ -65,7 +65,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                       protected_points: bool, unroll: int = UNROLL,
                       capped: bool = False, corrected: bool = False, stencil: bool = False, tail: bool = False,
                       fast_math: bool = False, references: bool = False, max_registers: int = 0,
-                      beside: bool = False, lanes: int = 1):
+                      beside: bool = False, lanes: int = 1, one_division: bool = False):
     """With `tail`, the thread that finishes last then runs the structures' update
     (kernels/structure.py), which needs the whole launch's broken-bond counts: one launch. With
     `beside`, the launch's first warp runs that update instead, alongside the bonds, leaving the
@@ -76,7 +76,10 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     (warp_pd/stencil.py): no positions loaded, one square root a bond instead of two.
     `max_registers` (CUDA; 0: the compiler's choice) caps the registers a thread, for more
     threads resident per multiprocessor. `lanes`, the threads a point, is built in, so that the
-    slot arithmetic is by a constant (H100: 1-2% a step on the ice case and the large blocks)."""
+    slot arithmetic is by a constant (H100: 1-2% a step on the ice case and the large blocks).
+    With `one_division` (CUDA), the stretch and the force's 1/r come from one reciprocal,
+    w = 1 / (denominator r): s = numerator (r w), 1/r = denominator w, each a few ulp from the
+    exactly rounded quotient (`divides_once`)."""
     references = references and stencil
     vec3 = vec3_of(scalar)
     vec4 = wp.types.vector(4, scalar)
@@ -267,7 +270,13 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                         if pushes_only[q] != 0:  # a broken bond in tension (s >= 0) does nothing either
                             moving = numerator < scalar(0.0)
                     if moving or not rest_is_quiet:
-                        s = numerator / denominator
+                        inv_r = scalar(0.0)
+                        if wp.static(one_division):
+                            w = scalar(1.0) / (denominator * r)
+                            s = wp.where(r > scalar(0.0), numerator * (r * w), scalar(-1.0))  # r = 0: s = -1
+                            inv_r = denominator * w
+                        else:
+                            s = numerator / denominator
                         broke = False
                         elastic = s
                         if pushes_only[q] != 0:
@@ -305,7 +314,10 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                         # selected, not branched to (H100: 1.3-2.6% on the large blocks): a broken bond
                         # adds nothing, nor does pull = 0 (+-0 would not change f's bits), rare here
                         adds = (not broke) and r > scalar(0.0) and pull != scalar(0.0)
-                        f = wp.where(adds, f + (pull / r) * y, f)
+                        if wp.static(one_division):
+                            f = wp.where(adds, f + (pull * inv_r) * y, f)
+                        else:
+                            f = wp.where(adds, f + (pull / r) * y, f)
             k += unroll * lanes
         acc[lane * (acc.shape[0] / lanes) + i] = f * inv_density
         if wp.static(damage):
@@ -324,6 +336,15 @@ def takes_reference_table(model: ModelArrays) -> bool:
     """Whether the directed kernel takes the stencil's xi and |xi| from its table per offset: on
     CUDA; on the CPU it takes the positions, so that there the two layouts agree bit for bit."""
     return model.stencil is not None and wp.get_device(model.device).is_cuda
+
+
+def divides_once(model: ModelArrays) -> bool:
+    """Whether the directed kernel takes a bond's stretch and 1/r from one reciprocal: on CUDA,
+    where each exactly rounded division is a dozen instructions of a bond's ~140; on the CPU it
+    divides twice, so that there the directed kernel repeats the pairs' and packets' arithmetic.
+    The stretch moves by a few ulp, against float32's cancellation in r - r0 of about
+    2 eps r0 / |r - r0| (docs/accuracy.md)."""
+    return wp.get_device(model.device).is_cuda
 
 
 def takes_tail(plan: LaunchPlan) -> bool:
@@ -358,7 +379,7 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
                                tail=update is not None and not beside, fast_math=plan.fast_math,
                                references=takes_reference_table(m),
                                max_registers=CUDA_REGISTERS[m.scalar], beside=update is not None and beside,
-                               lanes=plan.lanes)
+                               lanes=plan.lanes, one_division=divides_once(m))
     if update is None:
         structures, (dt_s, every), leading = NO_STRUCTURES, (0.0, 1), 0
     elif not takes_tail(plan):

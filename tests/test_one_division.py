@@ -1,0 +1,68 @@
+"""The directed kernel's stretch and 1/r from one reciprocal (CUDA's default, kernels/bonds.py:
+divides_once), built here on every device: within a few ulp of the two exactly rounded
+divisions, and the same law at the extremes."""
+
+import numpy as np
+import pytest
+
+import warp_pd.kernels.bonds as bonds
+from warp_pd.kernels.bonds import eval_bond_forces
+
+from .conftest import Sim, make_scenario
+from .test_bond_law import two_points
+
+
+def strained_block_accelerations(device, precision, one_division, layout, references, monkeypatch):
+    # A block whose bonds are all strained elastically (|s| ~ 1e-4, below yield and failure):
+    # every bond contributes, none breaks or yields. `references`: the stencil's xi and |xi|
+    # from its table (CUDA's default), else from the positions (the CPU's).
+    monkeypatch.setattr(bonds, "divides_once", lambda model: one_division)
+    monkeypatch.setattr(bonds, "takes_reference_table", lambda model: references and model.stencil is not None)
+    cfg = make_scenario(body={"points": [9, 8, 7], "spacing_m": 0.1},
+                        numerics={"precision": precision, "bond_evaluation": "directed", "bond_layout": layout})
+    sim = Sim(cfg, device)
+    model, state = sim.model, sim.state
+    rng = np.random.default_rng(11)
+    u = 1e-5 * rng.standard_normal((model.n_points, 3))
+    state.u.assign(u.astype(np.float32 if precision == "float32" else np.float64))
+    eval_bond_forces(model, state, sim.solver.plan)
+    assert int(state.broken_count.numpy().sum()) == 0
+    return state.acceleration().astype(np.float64)
+
+
+@pytest.mark.parametrize("layout, references", [("explicit", False), ("stencil", False), ("stencil", True)])
+def test_one_division_moves_the_forces_by_round_off_only(device, layout, references, monkeypatch):
+    def block(precision, one_division):
+        return strained_block_accelerations(device, precision, one_division, layout, references, monkeypatch)
+
+    exact, two, one = block("float64", False), block("float32", False), block("float32", True)
+    rms = lambda a, b: float(np.sqrt(np.mean((a - b) ** 2)))  # noqa: E731
+    assert not np.array_equal(one, two)  # the other arithmetic did run
+    # s = numerator (r w) with w = 1/(denominator r) adds about 3 eps (two more roundings,
+    # eps = 2^-24) to s, and 1/r = denominator w about 2 eps to the force's direction.
+    if not references:
+        # Here float32's error in s = (r - r0)/r0 is the cancellation in r - r0, about
+        # 2 eps r0/|r - r0| = 2e4 eps relative at |s| = 1e-4: the two forms differ by ~1e-4 of
+        # what either differs from float64.
+        assert rms(one, two) <= 0.05 * rms(two, exact)
+        assert rms(one, exact) <= 1.05 * rms(two, exact)
+    else:
+        # Without cancellation (s = eta . (xi + y) / (r0 (r + r0))), each bond's force is good to
+        # a few eps and a point's float32 sum of ~100 of them to ~10 eps of a term: a few eps
+        # more per bond, independent of those, raise the error's RMS by well under a quarter.
+        assert rms(one, exact) <= 1.25 * rms(two, exact)
+
+
+@pytest.mark.parametrize("one_division", [False, True])
+def test_a_bond_pressed_to_zero_length_breaks_in_compression(device, one_division, monkeypatch):
+    # r = 0 exactly: s = (0 - r0)/r0 = -1, below s_c (Eq 8), and a bond of no length has no
+    # direction to push along, so it adds nothing.
+    monkeypatch.setattr(bonds, "divides_once", lambda model: one_division)
+    sim = two_points(device, kernel="directed")
+    model, state = sim.model, sim.state
+    u = np.zeros((2, 3))
+    u[1, 0] = -model.dx_m
+    state.u.assign(u)
+    eval_bond_forces(model, state, sim.solver.plan)
+    assert state.broken_total.numpy().sum() == 2
+    assert np.all(state.acceleration() == 0.0)
