@@ -237,87 +237,91 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                 next_numbers[q] = number
                 next_partners[q] = j
             for q in range(unroll):
-                if live[q] != 0:
-                    j = partners[q]
-                    b = slots[q]
-                    eta = u_j[q] - u_i
-                    # s = numerator / denominator
-                    if wp.static(references):
-                        xi = x_j[q]
-                        r0 = r0_table[q]
-                        y = xi + eta
-                        r = wp.length(y)
-                        # the table's r0 need not be |xi| as rounded here: (r^2 - r0^2) / (r0 (r + r0)),
-                        # r^2 - r0^2 = eta . (xi + y), is exactly 0 at rest (and has no cancellation)
-                        numerator = wp.dot(eta, xi + y)
-                        denominator = r0 * (r + r0)
+                j = partners[q]
+                b = slots[q]
+                eta = u_j[q] - u_i
+                # s = numerator / denominator
+                if wp.static(references):
+                    xi = x_j[q]
+                    r0 = r0_table[q]
+                    y = xi + eta
+                    r = wp.length(y)
+                    # the table's r0 need not be |xi| as rounded here: (r^2 - r0^2) / (r0 (r + r0)),
+                    # r^2 - r0^2 = eta . (xi + y), is exactly 0 at rest (and has no cancellation)
+                    numerator = wp.dot(eta, xi + y)
+                    denominator = r0 * (r + r0)
+                else:
+                    xi = x_j[q] - xi_i
+                    r0 = wp.length(xi)
+                    y = xi + eta
+                    r = wp.length(y)
+                    numerator = r - r0
+                    denominator = r0
+                # At rest (s = 0, no plastic stretch) a bond pulls nothing and neither breaks nor
+                # yields (rest_is_quiet): skipped, the same bits. CUDA's exactly rounded division
+                # would also send its zero numerator through the slow path. Every bond of a body
+                # at rest has s = 0 (the bench's ice case is timed so); in the base case in
+                # contact, 6% of them do (docs/performance.md).
+                moving = numerator != scalar(0.0)
+                if wp.static(plastic):
+                    moving = moving or sp_old[q] != scalar(0.0)
+                if wp.static(capped):
+                    if pushes_only[q] != 0:  # a broken bond in tension (s >= 0) does nothing either
+                        moving = numerator < scalar(0.0)
+                # The geometry above is computed for every slot, dead or past the end too, and the law
+                # entered by a select: with the geometry inside a branch on `live`, the compiler sank the
+                # first slot's gathers behind that slot's plastic-stretch load, a round trip more a batch
+                # (H100: the ice case 0.0181 -> 0.0170 ms a step, the explicit 1e7 block 183 -> 200 G).
+                go = wp.where(moving or not rest_is_quiet, live[q], 0)
+                if go != 0:
+                    inv_r = scalar(0.0)
+                    if wp.static(one_division):
+                        w = scalar(1.0) / (denominator * r)
+                        s = wp.where(r > scalar(0.0), numerator * (r * w), scalar(-1.0))  # r = 0: s = -1
+                        inv_r = denominator * w
                     else:
-                        xi = x_j[q] - xi_i
-                        r0 = wp.length(xi)
-                        y = xi + eta
-                        r = wp.length(y)
-                        numerator = r - r0
-                        denominator = r0
-                    # At rest (s = 0, no plastic stretch) a bond pulls nothing and neither breaks nor
-                    # yields (rest_is_quiet): skipped, the same bits. CUDA's exactly rounded division
-                    # would also send its zero numerator through the slow path. Every bond of a body
-                    # at rest has s = 0 (the bench's ice case is timed so); in the base case in
-                    # contact, 6% of them do (docs/performance.md).
-                    moving = numerator != scalar(0.0)
-                    if wp.static(plastic):
-                        moving = moving or sp_old[q] != scalar(0.0)
-                    if wp.static(capped):
-                        if pushes_only[q] != 0:  # a broken bond in tension (s >= 0) does nothing either
-                            moving = numerator < scalar(0.0)
-                    if moving or not rest_is_quiet:
-                        inv_r = scalar(0.0)
-                        if wp.static(one_division):
-                            w = scalar(1.0) / (denominator * r)
-                            s = wp.where(r > scalar(0.0), numerator * (r * w), scalar(-1.0))  # r = 0: s = -1
-                            inv_r = denominator * w
-                        else:
-                            s = numerator / denominator
-                        broke = False
-                        elastic = s
-                        if pushes_only[q] != 0:
-                            # Broken: no pull; a push of at most the intact bond's largest, c s_cap.
-                            elastic = wp.max(wp.min(s, scalar(0.0)), -s_cap)
-                        else:
-                            if wp.static(damage):
-                                broke = s >= s0
-                                if wp.static(breaks_in_compression):
-                                    broke = broke or s <= sc
-                                if wp.static(protected_points):
-                                    if unbreakable[i] != wp.uint8(0) or unbreakable[j] != wp.uint8(0):
-                                        broke = False
-                                if broke:
-                                    if wp.static(in_stretch):
-                                        store_stretch(plastic_stretch, b, i, scalar(BROKEN_STRETCH))
-                                    else:
-                                        store_flag(alive, b, i, wp.uint8(0))
-                                    newly += 1
-                            if wp.static(plastic):
-                                if not broke:
-                                    sp = sp_old[q]
-                                    # Ice yields only in compression: s_p follows s so that s - s_p = -s_Y.
-                                    if s - sp < -s_yield:
-                                        if not held_elastic(unbreakable, i, j, wp.static(protected_points)):
-                                            sp = s + s_yield
-                                            store_stretch(plastic_stretch, b, i, sp)
-                                    elastic = s - sp
-                        c = c0
-                        if wp.static(parabolic):
-                            c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
-                        if wp.static(corrected):
-                            c = c * load_stretch(bond_factor, b, i)  # surface correction (kernels/surface.py)
-                        pull = c * elastic * volume
-                        # selected, not branched to (H100: 1.3-2.6% on the large blocks): a broken bond
-                        # adds nothing, nor does pull = 0 (+-0 would not change f's bits), rare here
-                        adds = (not broke) and r > scalar(0.0) and pull != scalar(0.0)
-                        if wp.static(one_division):
-                            f = wp.where(adds, f + (pull * inv_r) * y, f)
-                        else:
-                            f = wp.where(adds, f + (pull / r) * y, f)
+                        s = numerator / denominator
+                    broke = False
+                    elastic = s
+                    if pushes_only[q] != 0:
+                        # Broken: no pull; a push of at most the intact bond's largest, c s_cap.
+                        elastic = wp.max(wp.min(s, scalar(0.0)), -s_cap)
+                    else:
+                        if wp.static(damage):
+                            broke = s >= s0
+                            if wp.static(breaks_in_compression):
+                                broke = broke or s <= sc
+                            if wp.static(protected_points):
+                                if unbreakable[i] != wp.uint8(0) or unbreakable[j] != wp.uint8(0):
+                                    broke = False
+                            if broke:
+                                if wp.static(in_stretch):
+                                    store_stretch(plastic_stretch, b, i, scalar(BROKEN_STRETCH))
+                                else:
+                                    store_flag(alive, b, i, wp.uint8(0))
+                                newly += 1
+                        if wp.static(plastic):
+                            if not broke:
+                                sp = sp_old[q]
+                                # Ice yields only in compression: s_p follows s so that s - s_p = -s_Y.
+                                if s - sp < -s_yield:
+                                    if not held_elastic(unbreakable, i, j, wp.static(protected_points)):
+                                        sp = s + s_yield
+                                        store_stretch(plastic_stretch, b, i, sp)
+                                elastic = s - sp
+                    c = c0
+                    if wp.static(parabolic):
+                        c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
+                    if wp.static(corrected):
+                        c = c * load_stretch(bond_factor, b, i)  # surface correction (kernels/surface.py)
+                    pull = c * elastic * volume
+                    # selected, not branched to (H100: 1.3-2.6% on the large blocks): a broken bond
+                    # adds nothing, nor does pull = 0 (+-0 would not change f's bits), rare here
+                    adds = (not broke) and r > scalar(0.0) and pull != scalar(0.0)
+                    if wp.static(one_division):
+                        f = wp.where(adds, f + (pull * inv_r) * y, f)
+                    else:
+                        f = wp.where(adds, f + (pull / r) * y, f)
             k += unroll * lanes
         acc[lane * (acc.shape[0] / lanes) + i] = f * inv_density
         if wp.static(damage):
