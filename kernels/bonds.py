@@ -32,6 +32,7 @@ from .fixed_point import damage_quanta
 from .launch import LaunchPlan, launch, launch_together
 from .packets import pack_kernels, packet_force_kernel, packet_stretch_of
 from .pairs import pair_force_kernel
+from .rounded import rounded_funcs
 from .stencil import cell_class, cell_shift, lattice_cell, position_func
 from .structure import LEAD_THREADS, NO_STRUCTURES, Structures, advance_func, structures_of
 from .types import BROKEN_BELOW, BROKEN_STRETCH, ModelArrays, StateArrays, held_elastic, vec3_of
@@ -82,6 +83,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     exactly rounded quotient (`divides_once`)."""
     references = references and stencil
     vec3 = vec3_of(scalar)
+    length, reciprocal = rounded_funcs(scalar, branchless=not fast_math)  # kernels/rounded.py
     vec4 = wp.types.vector(4, scalar)
     advance_structures = advance_func(scalar, counts=not beside)
     cell_position = position_func(vec3)
@@ -245,16 +247,16 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                     xi = x_j[q]
                     r0 = r0_table[q]
                     y = xi + eta
-                    r = wp.length(y)
+                    r = length(y)
                     # the table's r0 need not be |xi| as rounded here: (r^2 - r0^2) / (r0 (r + r0)),
                     # r^2 - r0^2 = eta . (xi + y), is exactly 0 at rest (and has no cancellation)
                     numerator = wp.dot(eta, xi + y)
                     denominator = r0 * (r + r0)
                 else:
                     xi = x_j[q] - xi_i
-                    r0 = wp.length(xi)
+                    r0 = length(xi)
                     y = xi + eta
-                    r = wp.length(y)
+                    r = length(y)
                     numerator = r - r0
                     denominator = r0
                 # At rest (s = 0, no plastic stretch) a bond pulls nothing and neither breaks nor
@@ -276,7 +278,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                 if go != 0:
                     inv_r = scalar(0.0)
                     if wp.static(one_division):
-                        w = scalar(1.0) / (denominator * r)
+                        w = reciprocal(denominator * r)
                         s = wp.where(r > scalar(0.0), numerator * (r * w), scalar(-1.0))  # r = 0: s = -1
                         inv_r = denominator * w
                     else:

@@ -2,6 +2,7 @@
 within a few float32 round-offs of the exact-rounding kernel; on the CPU the option changes
 nothing."""
 
+import re
 import tempfile
 
 import numpy as np
@@ -47,11 +48,13 @@ def test_fast_math_stays_within_a_few_round_offs(device):
 
 
 def test_fast_math_compiles_to_approximate_instructions():
-    # The kernel as NVRTC compiles it for the H100 (sm_90), no GPU needed: with the option the
-    # float32 square roots and divisions are the approximate PTX instructions, without it the
-    # exactly rounded ones.
+    # The kernel as NVRTC compiles it for the H100 (sm_90), no GPU needed, as CUDA runs it (one
+    # reciprocal a bond): with the option the float32 square roots and the reciprocal are the
+    # approximate PTX instructions; without it the hardware estimates refined to exact rounding
+    # (kernels/rounded.py), with neither the exactly rounded instructions' slow paths nor
+    # unrefined approximations.
     def ptx(fast_math):
-        kernel = bond_force_kernel(wp.float32, True, True, True, True, False, fast_math=fast_math)
+        kernel = bond_force_kernel(wp.float32, True, True, True, True, False, fast_math=fast_math, one_division=True)
         try:
             path = wp.compile_aot_module(kernel.module, arch=90, use_ptx=True, module_dir=tempfile.mkdtemp())[0]
         except Exception as e:  # a Warp build without NVRTC
@@ -59,6 +62,9 @@ def test_fast_math_compiles_to_approximate_instructions():
         return path.read_text()
 
     exact, fast = ptx(False), ptx(True)
-    assert "sqrt.rn.f32" in exact and "div.rn.f32" in exact and "approx" not in exact
-    assert "sqrt.rn.f32" not in fast and "div.rn.f32" not in fast
-    assert "sqrt.approx" in fast and "div.approx" in fast
+    for p in (exact, fast):
+        assert "sqrt.rn.f32" not in p and "div.rn.f32" not in p and "rcp.rn.f32" not in p
+    assert exact.count("rsqrt.approx.ftz.f32") == 4 and exact.count("rcp.approx.ftz.f32") == 2  # 2 slots a batch
+    plain_sqrt = re.compile(r"(?<![r\w])sqrt\.approx")  # not rsqrt
+    assert not plain_sqrt.search(exact)
+    assert "rsqrt.approx" not in fast and plain_sqrt.search(fast)

@@ -1,0 +1,79 @@
+"""A float32 vector length and reciprocal, exactly rounded, without the branches of CUDA's own.
+
+CUDA's exactly rounded sqrt and 1/x are each a fast path (a hardware estimate and two fused
+refinement steps, exactly rounded for every input in its range) behind a range check that
+branches to a slow path for zero, denormal, huge or non-finite inputs, under a convergence
+barrier. These are the same fast paths, the same instructions in the same order, without the
+check: a bond's squared length and the reciprocal it takes are always inside their range
+(tests/test_rounded.py compares them with CUDA's own over the range, bit for bit). Outside:
+length32 is 0 for a squared length below 2^-101 (a length under 6e-16 m); reciprocal32 is not
+finite for 0, for |x| >= 2^126 and for denormals, where 1/x would be inf, tiny or huge, and the
+caller must not use it there. On the CPU both are Warp's own length and division.
+"""
+
+import warp as wp
+
+# Where CUDA's sqrt.rn.f32 takes its fast path: x >= 2^-101 (bits 0x0d000000) up to the largest
+# finite float.
+SMALLEST_FAST_SQUARE = 2.0**-101
+
+_LENGTH = """
+#if defined(__CUDA_ARCH__)
+    float x = __fmaf_rn(a[2], a[2], __fmaf_rn(a[0], a[0], __fmul_rn(a[1], a[1])));  // as wp::length contracts
+    float rs;
+    asm("rsqrt.approx.ftz.f32 %0, %1;" : "=f"(rs) : "f"(x));
+    float r = __fmul_rn(x, rs);
+    float e = __fmaf_rn(-r, r, x);
+    r = __fmaf_rn(e, __fmul_rn(rs, 0.5f), r);
+    return x >= __int_as_float(0x0d000000) ? r : 0.0f;  // 2^-101
+#else
+    return wp::length(a);
+#endif
+"""
+
+_RECIPROCAL = """
+#if defined(__CUDA_ARCH__)
+    float r;
+    asm("rcp.approx.ftz.f32 %0, %1;" : "=f"(r) : "f"(x));
+    float e = __fmaf_rn(x, r, -1.0f);
+    return __fmaf_rn(r, -e, r);
+#else
+    return 1.0f / x;
+#endif
+"""
+
+
+@wp.func_native(_LENGTH)
+def length32(a: wp.vec3f) -> wp.float32: ...
+
+
+@wp.func_native(_RECIPROCAL)
+def reciprocal32(x: wp.float32) -> wp.float32: ...
+
+
+@wp.func
+def plain_length32(a: wp.vec3f) -> wp.float32:
+    return wp.length(a)
+
+
+@wp.func
+def plain_reciprocal32(x: wp.float32) -> wp.float32:
+    return wp.float32(1.0) / x
+
+
+@wp.func
+def length64(a: wp.vec3d) -> wp.float64:
+    return wp.length(a)
+
+
+@wp.func
+def reciprocal64(x: wp.float64) -> wp.float64:
+    return wp.float64(1.0) / x
+
+
+def rounded_funcs(scalar, branchless: bool = True):
+    """(length, reciprocal) of a kernel in `scalar`: the branchless float32 ones, or Warp's own
+    (float64, or `branchless` off: for fast math, which makes Warp's own approximate)."""
+    if scalar != wp.float32:
+        return length64, reciprocal64
+    return (length32, reciprocal32) if branchless else (plain_length32, plain_reciprocal32)

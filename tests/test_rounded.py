@@ -1,0 +1,66 @@
+"""The branchless float32 length and reciprocal (kernels/rounded.py) are CUDA's exactly rounded
+ones, bit for bit, over the range a bond's geometry can take and beyond it."""
+
+import numpy as np
+import warp as wp
+
+from warp_pd.kernels.rounded import SMALLEST_FAST_SQUARE, length32, reciprocal32
+
+
+@wp.kernel
+def both_lengths(a: wp.array(dtype=wp.vec3f), ours: wp.array(dtype=wp.float32), warps: wp.array(dtype=wp.float32)):
+    i = wp.tid()
+    ours[i] = length32(a[i])
+    warps[i] = wp.length(a[i])
+
+
+@wp.kernel
+def both_reciprocals(x: wp.array(dtype=wp.float32), ours: wp.array(dtype=wp.float32),
+                     warps: wp.array(dtype=wp.float32)):
+    i = wp.tid()
+    ours[i] = reciprocal32(x[i])
+    warps[i] = wp.float32(1.0) / x[i]
+
+
+def run(kernel, values, device):
+    values = wp.array(values, dtype=wp.vec3f if values.ndim == 2 else wp.float32, device=device)
+    ours = wp.zeros(values.shape[0], dtype=wp.float32, device=device)
+    warps = wp.zeros_like(ours)
+    wp.launch(kernel, dim=values.shape[0], inputs=[values], outputs=[ours, warps], device=device)
+    return ours.numpy(), warps.numpy()
+
+
+def test_length_is_warps_exactly_rounded_length(device):
+    rng = np.random.default_rng(5)
+    n = 1 << 18
+    # components of every sign, lengths from 1e-15 to 1e15 m (squares above the fast path's
+    # 2^-101 = 3.9e-31), and exact zeros
+    a = rng.standard_normal((n, 3)) * 10.0 ** rng.uniform(-15, 15, (n, 1))
+    a[:16] = 0.0
+    a[16:32, 1:] = 0.0  # axis-aligned: the length is the component's magnitude
+    a = a.astype(np.float32)
+    a = a[(a[:, 0] == 0.0) | ((a.astype(np.float64) ** 2).sum(axis=1) >= 2.0 * SMALLEST_FAST_SQUARE)]
+    ours, warps = run(both_lengths, a, device)
+    assert np.array_equal(ours.view(np.uint32), warps.view(np.uint32))
+    assert np.all(ours[:16] == 0.0)
+
+
+def test_length_of_a_vanishing_vector_is_zero(device):
+    # below the fast path's range, a squared length under 2^-101 (a length under 6.3e-16 m), the
+    # length is taken as 0 (CUDA) or is exact (CPU)
+    rng = np.random.default_rng(7)
+    a = (rng.standard_normal((4096, 3)) * 10.0 ** rng.uniform(-25, -16, (4096, 1))).astype(np.float32)
+    a = a[(a.astype(np.float64) ** 2).sum(axis=1) < 0.5 * SMALLEST_FAST_SQUARE]
+    ours, warps = run(both_lengths, a, device)
+    assert a.shape[0] > 1000
+    assert np.all((ours == 0.0) | (ours == warps))
+    assert np.all(warps < np.sqrt(SMALLEST_FAST_SQUARE))
+
+
+def test_reciprocal_is_warps_exactly_rounded_division(device):
+    rng = np.random.default_rng(6)
+    n = 1 << 18
+    # magnitudes from 2^-120 to 2^120, both signs: inside [2^-125, 2^126), where it is exact
+    x = rng.choice([-1.0, 1.0], n) * 2.0 ** rng.uniform(-120, 120, n)
+    ours, warps = run(both_reciprocals, x.astype(np.float32), device)
+    assert np.array_equal(ours.view(np.uint32), warps.view(np.uint32))
