@@ -47,6 +47,13 @@ UNROLL = 2
 # 80 was the fastest of 64-96 (1e7: 84.5 -> 88.5 G explicit, 87.9 -> 104.6 stencil; the ice case
 # 0.0501 -> 0.0418 ms a step). Fewer registers spill: docs/performance.md.
 CUDA_REGISTERS = {wp.float32: 64, wp.float64: 80}
+# Where the whole grid is resident at once, the cap buys no occupancy: a float32 grid that fits
+# one wave at 80 registers (3 blocks of 256 threads in a multiprocessor's 64 Ki registers) takes
+# 80, for more loads in flight (H100, the base case: 1.568-1.699 -> 1.509-1.518 s; at 64 a
+# multi-wave grid runs faster, docs/performance.md).
+ONE_WAVE_REGISTERS = 80
+BLOCK_THREADS = 256  # Warp's default block
+REGISTERS_PER_SM = 65536  # sm_70 to sm_90
 
 
 _load_row = point_load(wp.int16)
@@ -353,6 +360,18 @@ def divides_once(model: ModelArrays) -> bool:
     return wp.get_device(model.device).is_cuda
 
 
+def bond_registers(scalar, threads: int, device) -> int:
+    """The bond kernel's register cap on CUDA for a launch of `threads` threads: CUDA_REGISTERS,
+    or ONE_WAVE_REGISTERS where a float32 grid fits the device in one wave with them."""
+    cap = CUDA_REGISTERS[scalar]
+    d = wp.get_device(device)
+    if not d.is_cuda or scalar != wp.float32:
+        return cap
+    blocks = -(-threads // BLOCK_THREADS)
+    resident = d.sm_count * (REGISTERS_PER_SM // (ONE_WAVE_REGISTERS * BLOCK_THREADS))
+    return ONE_WAVE_REGISTERS if blocks <= resident else cap
+
+
 def takes_tail(plan: LaunchPlan) -> bool:
     """Whether the bond forces are one launch, which the structures' update can end."""
     return plan.pair_plan is None and plan.packet_plan is None and len(plan.partition_bounds) == 2
@@ -384,7 +403,8 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
                                corrected=m.bond_factor is not None, stencil=m.stencil is not None,
                                tail=update is not None and not beside, fast_math=plan.fast_math,
                                references=takes_reference_table(m),
-                               max_registers=CUDA_REGISTERS[m.scalar], beside=update is not None and beside,
+                               max_registers=bond_registers(m.scalar, m.n_points * plan.lanes + LEAD_THREADS, m.device),
+                               beside=update is not None and beside,
                                lanes=plan.lanes, one_division=divides_once(m))
     if update is None:
         structures, (dt_s, every), leading = NO_STRUCTURES, (0.0, 1), 0

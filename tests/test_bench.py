@@ -84,6 +84,23 @@ def test_automatic_bond_lanes(device):
         assert choose_bond_lanes(16, n, max_bonds, device) == 16  # an explicit request stands
 
 
+def test_one_wave_grids_take_more_registers(device):
+    # A float32 bond launch that fits the device at once at 80 registers a thread (3 blocks of
+    # 256 in a multiprocessor) takes 80; one block more, or float64, or the CPU keeps the cap.
+    import warp as wp
+
+    from warp_pd.kernels.bonds import CUDA_REGISTERS, bond_registers
+
+    fits = 3 * 256 * wp.get_device(device).sm_count
+    for scalar in (wp.float32, wp.float64):
+        assert bond_registers(scalar, fits + 256, device) == CUDA_REGISTERS[scalar]
+    if device.startswith("cuda"):
+        assert bond_registers(wp.float32, fits, device) == 80
+        assert bond_registers(wp.float32, 24_300 * 4 + 32, device) == 80  # the ice case, 4 lanes
+    assert bond_registers(wp.float64, 100, device) == CUDA_REGISTERS[wp.float64]
+    assert bond_registers(wp.float32, 100, device) == (80 if device.startswith("cuda") else 64)
+
+
 def test_a_lammps_that_does_not_load_is_skipped_with_a_warning(monkeypatch):
     # An installed `lammps` module whose shared library cannot be opened (libmpi missing) must
     # not end the bench after its own timings: the baseline is skipped, and the user told why.
