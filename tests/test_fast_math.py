@@ -9,24 +9,13 @@ import numpy as np
 import pytest
 import warp as wp
 
-from warp_pd.kernels.bonds import bond_force_kernel, eval_bond_forces
+from warp_pd.kernels.bonds import bond_force_kernel
 
-from .conftest import Sim, make_scenario
+from .strained_block import strained_block_accelerations
 
 
 def accelerations(device, precision, fast_math):
-    # A block whose bonds are all strained elastically (|s| ~ 1e-4, below yield and failure):
-    # every bond contributes, none breaks or yields, so the kernels do the same work.
-    cfg = make_scenario(body={"points": [9, 8, 7], "spacing_m": 0.1},
-                        numerics={"precision": precision, "fast_math": fast_math})
-    sim = Sim(cfg, device)
-    model, state = sim.model, sim.state
-    rng = np.random.default_rng(11)
-    u = 1e-5 * rng.standard_normal((model.n_points, 3))
-    state.u.assign(u.astype(np.float32 if precision == "float32" else np.float64))
-    eval_bond_forces(model, state, sim.solver.plan)
-    assert int(state.broken_count.numpy().sum()) == 0
-    return state.acceleration().astype(np.float64)
+    return strained_block_accelerations(device, {"precision": precision, "fast_math": fast_math})
 
 
 def test_fast_math_stays_within_a_few_round_offs(device):

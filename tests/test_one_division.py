@@ -8,32 +8,23 @@ import pytest
 import warp_pd.kernels.bonds as bonds
 from warp_pd.kernels.bonds import eval_bond_forces
 
-from .conftest import Sim, make_scenario
+from .strained_block import strained_block_accelerations
 from .test_bond_law import two_points
 
 
-def strained_block_accelerations(device, precision, one_division, layout, references, monkeypatch):
-    # A block whose bonds are all strained elastically (|s| ~ 1e-4, below yield and failure):
-    # every bond contributes, none breaks or yields. `references`: the stencil's xi and |xi|
-    # from its table (CUDA's default), else from the positions (the CPU's).
+def accelerations(device, precision, one_division, layout, references, monkeypatch):
+    # `references`: the stencil's xi and |xi| from its table (CUDA's default), else from the
+    # positions (the CPU's).
     monkeypatch.setattr(bonds, "divides_once", lambda model: one_division)
     monkeypatch.setattr(bonds, "takes_reference_table", lambda model: references and model.stencil is not None)
-    cfg = make_scenario(body={"points": [9, 8, 7], "spacing_m": 0.1},
-                        numerics={"precision": precision, "bond_evaluation": "directed", "bond_layout": layout})
-    sim = Sim(cfg, device)
-    model, state = sim.model, sim.state
-    rng = np.random.default_rng(11)
-    u = 1e-5 * rng.standard_normal((model.n_points, 3))
-    state.u.assign(u.astype(np.float32 if precision == "float32" else np.float64))
-    eval_bond_forces(model, state, sim.solver.plan)
-    assert int(state.broken_count.numpy().sum()) == 0
-    return state.acceleration().astype(np.float64)
+    return strained_block_accelerations(device, {"precision": precision, "bond_evaluation": "directed",
+                                                 "bond_layout": layout})
 
 
 @pytest.mark.parametrize("layout, references", [("explicit", False), ("stencil", False), ("stencil", True)])
 def test_one_division_moves_the_forces_by_round_off_only(device, layout, references, monkeypatch):
     def block(precision, one_division):
-        return strained_block_accelerations(device, precision, one_division, layout, references, monkeypatch)
+        return accelerations(device, precision, one_division, layout, references, monkeypatch)
 
     exact, two, one = block("float64", False), block("float32", False), block("float32", True)
     rms = lambda a, b: float(np.sqrt(np.mean((a - b) ** 2)))  # noqa: E731
