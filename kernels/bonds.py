@@ -49,7 +49,7 @@ UNROLL = 2
 CUDA_REGISTERS = {wp.float32: 64, wp.float64: 80}
 # Where the whole grid is resident at once, the cap buys no occupancy: a float32 grid that fits
 # one wave at 80 registers (3 blocks of 256 threads in a multiprocessor's 64 Ki registers) takes
-# 80, for more loads in flight (H100, the base case: 1.568-1.699 -> 1.509-1.518 s; at 64 a
+# 80, for more loads in flight (H100, the base case: 1.565-1.577 -> 1.518-1.520 s; at 64 a
 # multi-wave grid runs faster, docs/performance.md).
 ONE_WAVE_REGISTERS = 80
 BLOCK_THREADS = 256  # Warp's default block
@@ -267,10 +267,9 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                     numerator = r - r0
                     denominator = r0
                 # At rest (s = 0, no plastic stretch) a bond pulls nothing and neither breaks nor
-                # yields (rest_is_quiet): skipped, the same bits. CUDA's exactly rounded division
-                # would also send its zero numerator through the slow path. Every bond of a body
-                # at rest has s = 0 (the bench's ice case is timed so); in the base case in
-                # contact, 6% of them do (docs/performance.md).
+                # yields (rest_is_quiet): skipped, the same bits, and its law's arithmetic spared.
+                # Every bond of a body at rest has s = 0 (the bench's ice case is timed so); in the
+                # base case in contact, 6% of them do (docs/performance.md).
                 moving = numerator != scalar(0.0)
                 if wp.static(plastic):
                     moving = moving or sp_old[q] != scalar(0.0)
