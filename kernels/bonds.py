@@ -397,25 +397,26 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
     if plan.pair_plan is not None:
         eval_pair_forces(m, state, plan)
         return
-    kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
-                               m.unbreakable is not None, capped=m.broken_bonds_push,
-                               corrected=m.bond_factor is not None, stencil=m.stencil is not None,
-                               tail=update is not None and not beside, fast_math=plan.fast_math,
-                               references=takes_reference_table(m),
-                               max_registers=bond_registers(m.scalar, m.n_points * plan.lanes + LEAD_THREADS, m.device),
-                               beside=update is not None and beside,
-                               lanes=plan.lanes, one_division=divides_once(m))
     if update is None:
         structures, (dt_s, every), leading = NO_STRUCTURES, (0.0, 1), 0
     elif not takes_tail(plan):
         raise ValueError("the structures' update can run only in a bond-force step of one launch")
     else:
         structures, (dt_s, every), leading = structures_of(m, state), update, LEAD_THREADS if beside else 0
+    bounds = plan.partition_bounds
+    largest_launch = leading + max(hi - lo for lo, hi in zip(bounds[:-1], bounds[1:])) * plan.lanes
+    kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
+                               m.unbreakable is not None, capped=m.broken_bonds_push,
+                               corrected=m.bond_factor is not None, stencil=m.stencil is not None,
+                               tail=update is not None and not beside, fast_math=plan.fast_math,
+                               references=takes_reference_table(m),
+                               max_registers=bond_registers(m.scalar, largest_launch, m.device),
+                               beside=update is not None and beside,
+                               lanes=plan.lanes, one_division=divides_once(m))
     inputs = [m.x0, state.u, m.partner_input, m.bond_count, *m.layout_inputs, m.reference_input, state.bond_alive,
               state.plastic_stretch, m.unbreakable, m.bond_factor, m.c0, m.inv_delta2, m.volume_m3,
               1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield, m.s_cap]
     outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]
-    bounds = plan.partition_bounds
 
     def launch_range(part):
         lo, hi = bounds[part], bounds[part + 1]

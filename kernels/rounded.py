@@ -11,6 +11,8 @@ finite for 0, for |x| >= 2^126 and for denormals, where 1/x would be inf, tiny o
 caller must not use it there. On the CPU both are Warp's own length and division.
 """
 
+from typing import Any
+
 import warp as wp
 
 # Where CUDA's sqrt.rn.f32 takes its fast path: x >= 2^-101 (bits 0x0d000000) up to the largest
@@ -52,28 +54,18 @@ def reciprocal32(x: wp.float32) -> wp.float32: ...
 
 
 @wp.func
-def plain_length32(a: wp.vec3f) -> wp.float32:
+def plain_length(a: Any):
     return wp.length(a)
 
 
 @wp.func
-def plain_reciprocal32(x: wp.float32) -> wp.float32:
-    return wp.float32(1.0) / x
-
-
-@wp.func
-def length64(a: wp.vec3d) -> wp.float64:
-    return wp.length(a)
-
-
-@wp.func
-def reciprocal64(x: wp.float64) -> wp.float64:
-    return wp.float64(1.0) / x
+def plain_reciprocal(x: Any):
+    return type(x)(1.0) / x
 
 
 def rounded_funcs(scalar, branchless: bool = True):
     """(length, reciprocal) of a kernel in `scalar`: the branchless float32 ones, or Warp's own
     (float64, or `branchless` off: for fast math, which makes Warp's own approximate)."""
-    if scalar != wp.float32:
-        return length64, reciprocal64
-    return (length32, reciprocal32) if branchless else (plain_length32, plain_reciprocal32)
+    if scalar == wp.float32 and branchless:
+        return length32, reciprocal32
+    return plain_length, plain_reciprocal

@@ -52,9 +52,11 @@ def test_length_of_a_vanishing_vector_is_zero(device):
     a = (rng.standard_normal((4096, 3)) * 10.0 ** rng.uniform(-25, -16, (4096, 1))).astype(np.float32)
     a = a[(a.astype(np.float64) ** 2).sum(axis=1) < 0.5 * SMALLEST_FAST_SQUARE]
     ours, warps = run(both_lengths, a, device)
-    assert a.shape[0] > 1000
-    assert np.all((ours == 0.0) | (ours == warps))
-    assert np.all(warps < np.sqrt(SMALLEST_FAST_SQUARE))
+    assert a.shape[0] > 1000 and np.all(warps < np.sqrt(SMALLEST_FAST_SQUARE))
+    if device.startswith("cuda"):
+        assert np.all(ours == 0.0)
+    else:
+        assert np.array_equal(ours, warps)
 
 
 def test_reciprocal_is_warps_exactly_rounded_division(device):
