@@ -28,6 +28,7 @@ import warp as wp
 
 from .addressing import point_load, slot_load, slot_store
 from .finish import last_to_finish
+from .grid_dependency import wait_for_prior_grids, waits_first
 from .fixed_point import damage_quanta
 from .launch import LaunchPlan, launch, launch_together
 from .packets import pack_kernels, packet_force_kernel, packet_stretch_of
@@ -157,6 +158,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         every: wp.int32,
         threads: wp.int32,
     ):
+        wait_for_prior_grids()  # first, in every thread (kernels/grid_dependency.py)
         t = wp.tid()
         if wp.static(beside):
             if t < LEAD_THREADS:  # a warp of its own, so that no bond thread waits on it
@@ -341,7 +343,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
             if last_to_finish(structures.finished, threads, newly) != 0:  # its counts: the update reads them
                 advance_structures(structures, u, dt64, every, 1)
 
-    return bond_forces
+    return waits_first(bond_forces)
 
 
 def takes_reference_table(model: ModelArrays) -> bool:

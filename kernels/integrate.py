@@ -16,6 +16,7 @@ import numpy as np
 import warp as wp
 
 from .contact import HELD_CYLINDERS, cylinder_loads, relocation_func
+from .grid_dependency import wait_for_prior_grids, waits_first
 from .launch import launch
 from .structure import LEAD_THREADS, NO_STRUCTURES, Structures, record_counts_of_last_step, structures_of
 from .types import ModelArrays, StateArrays, vec3_of
@@ -83,6 +84,7 @@ def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool,
         structures: Structures,
         every: wp.int32,
     ):
+        wait_for_prior_grids()  # first, in every thread (kernels/grid_dependency.py)
         i = wp.tid()
         if wp.static(counts):
             if i < LEAD_THREADS:  # a warp of its own: no point's update waits on the counts
@@ -134,7 +136,7 @@ def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool,
             v[i] = vi
             u[i] = ui
 
-    return integrate
+    return waits_first(integrate)
 
 
 def _update_points(model: ModelArrays, state: StateArrays, lanes: int, dt_s: float, integrates: bool,

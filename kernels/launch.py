@@ -26,6 +26,7 @@ class LaunchPlan:
     deterministic: bool  # the energy series' float atomics in Warp's deterministic mode (numerics.deterministic)
     fast_math: bool = False  # CUDA bond forces with approximate sqrt and division (numerics.fast_math)
     packet_plan: PacketPlan | None = None  # CPU: packets of points for SIMD bond forces
+    overlap: bool = False  # CUDA graphs: each step kernel launched while the one before finishes (numerics)
 
     @property
     def evaluation(self) -> str:

@@ -175,6 +175,7 @@ def _bench_model(case: str, config: Scenario, device: str, model: Model, solver:
         "broken_fraction": (float(state.broken_total.numpy().sum()) / model.n_bonds if model.damage else 0.0),
         "finite": bool(np.isfinite(state.u.numpy()).all()),
         "kernels_per_step": stepper.kernels_per_step(),  # the CUDA graph's kernel nodes; None on the CPU
+        "programmatic_edges": stepper.overlapped_edges,  # launched while the kernel before finishes (CUDA)
     }
     if is_cuda:
         moved = bytes_per_step(model, solver.plan.lanes)

@@ -314,6 +314,10 @@ class Numerics:
         "CUDA: the bond forces with approximate square roots and divisions (nvcc --use_fast_math): "
         "1.2-1.3x faster on an H200 (the step is bound by the bond law's arithmetic), about 2 ulp per "
         "operation instead of 0.5 (docs/accuracy.md); no effect on the CPU", False)
+    launch_overlap: bool = spec(
+        "CUDA, compute capability 9.0+: in a block's graph, each of a step's kernels launches while the one "
+        "before it finishes and waits in hardware for its results (programmatic dependent launch); the same "
+        "bits either way", True)
     stiffness_iterations: int = spec(
         "most matrix-free Lanczos iterations for the sharp stable time step (stops when converged)", 80,
         check=positive)

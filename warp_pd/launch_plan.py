@@ -131,7 +131,8 @@ def plan_launches(model, numerics: Numerics) -> LaunchPlan:
     lanes = choose_bond_lanes(numerics.bond_lanes, m.n_points, m.max_bonds, device)
     threads = numerics.cpu_threads or (os.cpu_count() or 1)
     common = {"lanes": lanes, "deterministic": numerics.deterministic,
-              "fast_math": numerics.fast_math and wp.get_device(device).is_cuda}
+              "fast_math": numerics.fast_math and wp.get_device(device).is_cuda,
+              "overlap": numerics.launch_overlap and wp.get_device(device).is_cuda}
     mode = numerics.bond_evaluation
     # 'auto' takes the packets wherever they carry the model: the same forces as pairs' to
     # round-off, 1.8-2.0x faster on the ice case (docs/performance.md)

@@ -124,7 +124,7 @@ class Model:
     probe_names: list[str]
     probe_index: wp.array  # int32 per probe: the watched point
     probe_direction: wp.array  # vec3d per probe: unit direction of the recorded displacement
-    _unread: list | None = None  # the placeholder arguments, made once (_placeholders)
+    _unread: list | None = None  # the placeholder arguments, made once (placeholders)
 
     @property
     def bond_layout(self) -> str:
@@ -148,25 +148,25 @@ class Model:
     def partner_input(self) -> wp.array:
         """The stored partners as the bond kernels take them; a placeholder with the stencil,
         whose kernels do not read them (and must not make them)."""
-        return self.explicit_partner if self.stencil is None else self._placeholders()[0]
+        return self.explicit_partner if self.stencil is None else self.placeholders()[0]
 
     @property
     def layout_inputs(self) -> list:
         """The stencil tables as the bond kernels take them; placeholders in the explicit layout."""
-        return self.stencil.inputs if self.stencil is not None else self._placeholders()[1:7]
+        return self.stencil.inputs if self.stencil is not None else self.placeholders()[1:7]
 
     @property
     def reference_input(self) -> wp.array:
         """The stencil's reference vector and length per offset (CUDA's directed kernel); a
         placeholder in the explicit layout."""
-        return self.stencil.references if self.stencil is not None else self._placeholders()[10]
+        return self.stencil.references if self.stencil is not None else self.placeholders()[10]
 
     @property
     def pair_layout_inputs(self) -> list:
         """The stencil's further tables for the pair kernel; placeholders in the explicit layout."""
-        return self.stencil.pair_inputs if self.stencil is not None else self._placeholders()[7:10]
+        return self.stencil.pair_inputs if self.stencil is not None else self.placeholders()[7:10]
 
-    def _placeholders(self) -> list:
+    def placeholders(self) -> list:
         """One-entry arrays of each table's type, for the arguments a layout does not read."""
         if self._unread is None:
             d = self.device

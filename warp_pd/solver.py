@@ -4,7 +4,6 @@ is not involved between outputs."""
 
 from __future__ import annotations
 
-import ctypes
 import time
 import weakref
 from typing import Protocol, Sequence
@@ -12,12 +11,13 @@ from typing import Protocol, Sequence
 import warp as wp
 
 from .config import Numerics
+from .cuda_graph import graph_kernel_nodes, overlap_kernels
 from .errors import warn
 from .kernels.bonds import eval_bond_forces, takes_tail
 from .kernels.integrate import integrate, relocate_into_cylinders
 from .kernels.launch import LaunchPlan
 from .kernels.short_range import check_skin, eval_contact_forces, update_pair_list
-from .kernels.structure import RowLayout, advance
+from .kernels.structure import RowLayout, advance, structures_of
 from .launch_plan import CUDA_THREADS_WANTED, plan_launches
 from .model import Model
 from .state import State, new_state
@@ -91,6 +91,13 @@ class Solver:
         """The initial state, with a ring of `history_rows` series rows."""
         return new_state(self.model, self.plan, history_rows, self.rows.width)
 
+    def allocate(self, state: State) -> None:
+        """Make now what a step makes at its first use (the placeholder arguments, the structures'
+        argument), so that a graph captured next holds no memory nodes, whose graphs the driver
+        cannot change edges of (warp_pd/cuda_graph.py)."""
+        self.model.placeholders()
+        structures_of(self.model, state)
+
     def step(self, state: State, dt_s: float) -> None:
         """Advance `state` from t(n) to t(n+1) = t(n) + dt_s."""
         m = self.model
@@ -145,14 +152,18 @@ class Stepper:
     def __init__(self, solver: Solver, state: State, dt_s: float, block: int, warn=warn):
         self.solver, self.state, self.dt_s, self.block = solver, state, dt_s, block
         self.graph = None
+        self.overlapped_edges = 0  # programmatic edges in the graph
         self.use_graph = wp.get_device(solver.model.device).is_cuda
         self.warn = warn
 
     def _capture(self) -> None:
+        self.solver.allocate(self.state)
         with wp.ScopedCapture(device=self.solver.model.device, force_module_load=True) as capture:
             for _ in range(self.block):
                 self.solver.step(self.state, self.dt_s)
         self.graph = capture.graph
+        # each kernel launched while the one before it finishes (warp_pd/cuda_graph.py)
+        self.overlapped_edges = overlap_kernels(self.graph) if self.solver.plan.overlap else 0
 
     def kernels_per_step(self) -> float | None:
         """Kernel launches per step in the captured graph, as the CUDA driver counts its nodes;
@@ -194,29 +205,3 @@ class Stepper:
             rest += full * self.block
         for _ in range(rest):
             self.solver.step(self.state, self.dt_s)
-
-
-CU_GRAPH_NODE_TYPE_KERNEL = 0  # CUgraphNodeType
-
-
-def graph_kernel_nodes(graph) -> int | None:
-    """Kernel nodes of a captured Warp graph (cuGraphGetNodes, cuGraphNodeGetType); None where
-    the driver cannot be asked."""
-    try:
-        cuda = ctypes.CDLL("libcuda.so.1")
-    except OSError:
-        return None
-    cuda.cuGraphGetNodes.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.POINTER(ctypes.c_size_t)]
-    cuda.cuGraphNodeGetType.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_int)]
-    count = ctypes.c_size_t(0)
-    if cuda.cuGraphGetNodes(graph.graph, None, ctypes.byref(count)) != 0:
-        return None
-    nodes = (ctypes.c_void_p * count.value)()
-    if cuda.cuGraphGetNodes(graph.graph, nodes, ctypes.byref(count)) != 0:
-        return None
-    kind = ctypes.c_int()
-    kernels = 0
-    for node in nodes:
-        if cuda.cuGraphNodeGetType(node, ctypes.byref(kind)) == 0 and kind.value == CU_GRAPH_NODE_TYPE_KERNEL:
-            kernels += 1
-    return kernels

@@ -1,0 +1,66 @@
+"""Each step kernel launched while the one before it finishes (kernels/grid_dependency.py,
+warp_pd/cuda_graph.py): the same series, displacements and breaks as plain edges, bit for bit,
+and the programmatic edges exactly where the downstream kernel waits first."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import warp as wp
+
+from .conftest import Sim
+from .test_contact import _pushed_plate
+
+BLOCK = 100
+
+
+def _run(sim, cfg, overlap: bool, update: str):
+    from warp_pd.solver import Solver, Stepper
+
+    numerics = dataclasses.replace(cfg.numerics, launch_overlap=overlap)
+    with Solver(sim.model, numerics, 1, update=update) as solver:
+        state = solver.new_state(history_rows=300)
+        stepper = Stepper(solver, state, cfg.time.dt_s, block=BLOCK)
+        stepper.run(300)
+        return (state.history.numpy().copy(), state.u.numpy().copy(), state.v.numpy().copy(),
+                state.plastic_stretch.numpy().copy(), int(state.broken_total.numpy().sum())), stepper
+
+
+def _edge_types(stepper) -> list[tuple[bool, int]]:
+    """(downstream kernel waits first, edge type) of every edge between two kernel nodes."""
+    from warp_pd.cuda_graph import _driver, _function, _is_kernel, _nodes, dependencies, waiting_functions
+
+    cuda = _driver()
+    waiting = waiting_functions(stepper.graph.device)
+    edges = []
+    for node in _nodes(cuda, stepper.graph.graph):
+        if _is_kernel(cuda, node):
+            for upstream, data in dependencies(cuda, node):
+                if _is_kernel(cuda, upstream):
+                    edges.append((_function(cuda, node) in waiting, data.type))
+    return edges
+
+
+@pytest.mark.parametrize("update", ["beside", "apart"])
+def test_overlapped_launches_give_the_plain_graphs_results(device, update):
+    """The pushed plate breaks and yields bonds within its 300 steps: overlapped launches read
+    the same inputs in the same order, so everything equals the plain graph's run bit for bit. In
+    the graph, beside: bond forces and point update, 2 kernels a step, every edge but the first
+    node's programmatic (2 x 100 - 1); apart: bond forces, the structures' one-thread update
+    (which does not wait first: its incoming edge stays plain), point update: 2 a step less one."""
+    cfg = _pushed_plate()
+    sim = Sim(cfg, device)
+    (plain, _), (overlapped, stepper) = _run(sim, cfg, False, update), _run(sim, cfg, True, update)
+    for a, b in zip(plain, overlapped):
+        assert np.array_equal(a, b)
+    assert plain[4] > 0 and np.abs(plain[3]).max() > 0  # bonds broke and yielded
+    d = wp.get_device(device)
+    if not d.is_cuda or d.arch < 90:
+        assert stepper.overlapped_edges == 0
+        return
+    assert stepper.overlapped_edges == 2 * BLOCK - 1
+    edges = _edge_types(stepper)
+    programmatic = [waits for waits, kind in edges if kind == 1]
+    assert len(programmatic) == 2 * BLOCK - 1 and all(programmatic)
+    plain_edges = len(edges) - len(programmatic)
+    assert plain_edges == (0 if update == "beside" else BLOCK)  # apart: each edge into the update
