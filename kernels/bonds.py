@@ -158,20 +158,20 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         every: wp.int32,
         threads: wp.int32,
     ):
-        wait_for_prior_grids()  # first, in every thread (kernels/grid_dependency.py)
         t = wp.tid()
         if wp.static(beside):
             if t < LEAD_THREADS:  # a warp of its own, so that no bond thread waits on it
+                wait_for_prior_grids()
                 if t == 0:
                     advance_structures(structures, u, dt64, every, 1)
                 return
             t -= LEAD_THREADS
         lane = t / points_here  # consecutive threads: consecutive points, one lane
         i = t - lane * points_here + first_point
+        # Up to the wait, only the model's arrays, which no kernel writes (kernels/grid_dependency.py)
         xi_i = vec3()
         if wp.static(not references):
             xi_i = load_vec3(x0, i)
-        u_i = load_vec3(u, i)
         count = load_int(bond_count, i)
         cell = wp.vec3i()
         row = int(0)
@@ -199,6 +199,8 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                                       offsets, class_rows, row)
                 next_numbers[q] = number
                 next_partners[q] = j
+        wait_for_prior_grids()
+        u_i = load_vec3(u, i)
         while k < count:
             # Load `unroll` slots (k, k + lanes, ...), then their partners, then evaluate.
             slots = ints()

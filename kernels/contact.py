@@ -106,19 +106,22 @@ def relocation_func(scalar, cylinders: int):
 
 @functools.cache
 def cylinder_loads(cylinders: int):
-    """The cylinders' centres, axes and radii as three values of a thread (up to HELD_CYLINDERS)."""
+    """(load_rows, load_values): the cylinders' centres or axes, and their radii, as values of a
+    thread (up to HELD_CYLINDERS)."""
     rows, values = cylinder_types(cylinders)
 
     @wp.func
-    def load_cylinders(center: wp.array(dtype=wp.vec3d), axis: wp.array(dtype=wp.vec3d),
-                       radius: wp.array(dtype=wp.float64)):
-        centers = rows()
-        axes = rows()
-        radii = values()
+    def load_rows(a: wp.array(dtype=wp.vec3d)):
+        out = rows()
         for b in range(wp.static(cylinders)):
-            centers[b] = center[b]
-            axes[b] = axis[b]
-            radii[b] = radius[b]
-        return centers, axes, radii
+            out[b] = a[b]
+        return out
 
-    return load_cylinders
+    @wp.func
+    def load_values(a: wp.array(dtype=wp.float64)):
+        out = values()
+        for b in range(wp.static(cylinders)):
+            out[b] = a[b]
+        return out
+
+    return load_rows, load_values

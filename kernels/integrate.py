@@ -53,14 +53,16 @@ def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool,
     relocation out of the `cylinders` cylinders (`relocates`); with `counts`, a warp of its own
     leads the launch and writes the last row's broken bonds and damage, where the structures'
     update ran beside the bond forces (kernels/structure.py), and the points' threads follow it.
-    Every load a point needs but its boundary set's is issued first, together, and u and v are
-    stored once: a chain of dependent loads over a fraction of a wave is this kernel's time."""
+    The model's loads (x0, the boundary set, the cylinders' axes and radii) are issued before the
+    wait for the kernel before (kernels/grid_dependency.py), the step's (the lanes, v, u, the
+    cylinders' centres) together after it, and u and v are stored once: a chain of dependent
+    loads over a fraction of a wave is this kernel's time."""
     vec3 = vec3_of(scalar)
     integrate_point = integration_func(scalar, has_bc)
     if relocates:
         relocated = relocation_func(scalar, cylinders)
         if cylinders <= HELD_CYLINDERS:
-            load_cylinders = cylinder_loads(cylinders)
+            load_rows, load_values = cylinder_loads(cylinders)
 
     @wp.kernel(module="unique", enable_backward=False)
     def integrate(
@@ -84,15 +86,32 @@ def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool,
         structures: Structures,
         every: wp.int32,
     ):
-        wait_for_prior_grids()  # first, in every thread (kernels/grid_dependency.py)
         i = wp.tid()
         if wp.static(counts):
             if i < LEAD_THREADS:  # a warp of its own: no point's update waits on the counts
+                wait_for_prior_grids()
                 if i == 0:
                     record_counts_of_last_step(structures, every)
                 return
             i -= LEAD_THREADS
         n = u.shape[0]
+        # Up to the wait, only the model's arrays, which no kernel writes (kernels/grid_dependency.py)
+        b_set = int(-1)
+        if wp.static(has_bc):
+            b_set = bc_index[i]
+        if wp.static(relocates):
+            x_i = x0[i]
+            if wp.static(cylinders <= HELD_CYLINDERS):
+                axes, radii = load_rows(axis), load_values(radius)
+            else:
+                axes, radii = axis, radius
+        mask = vec3()
+        velocity = vec3()
+        if b_set >= 0:
+            mask = bc_mask[b_set]
+            if wp.static(integrates):
+                velocity = bc_velocity[b_set]
+        wait_for_prior_grids()
         a = vec3()
         v_i = vec3()
         if wp.static(integrates):
@@ -103,21 +122,11 @@ def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool,
                 a += acc[lane * n + i]
             v_i = v[i]
         u_i = u[i]
-        b_set = int(-1)
-        if wp.static(has_bc):
-            b_set = bc_index[i]
         if wp.static(relocates):
-            x_i = x0[i]
             if wp.static(cylinders <= HELD_CYLINDERS):
-                centers, axes, radii = load_cylinders(center, axis, radius)
+                centers = load_rows(center)  # the structures' update moves them each step
             else:
-                centers, axes, radii = center, axis, radius
-        mask = vec3()
-        velocity = vec3()
-        if b_set >= 0:
-            mask = bc_mask[b_set]
-            if wp.static(integrates):
-                velocity = bc_velocity[b_set]
+                centers = center
         vi = v_i
         ui = u_i
         if wp.static(integrates):

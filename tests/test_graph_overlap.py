@@ -1,6 +1,6 @@
 """Each step kernel launched while the one before it finishes (kernels/grid_dependency.py,
 warp_pd/cuda_graph.py): the same series, displacements and breaks as plain edges, bit for bit,
-and the programmatic edges exactly where the downstream kernel waits first."""
+and the programmatic edges exactly where the downstream kernel waits for the one before."""
 
 import dataclasses
 
@@ -27,7 +27,7 @@ def _run(sim, cfg, overlap: bool, update: str):
 
 
 def _edge_types(stepper) -> list[tuple[bool, int]]:
-    """(downstream kernel waits first, edge type) of every edge between two kernel nodes."""
+    """(downstream kernel waits, edge type) of every edge between two kernel nodes."""
     from warp_pd.cuda_graph import _driver, _function, _is_kernel, _nodes, dependencies, waiting_functions
 
     cuda = _driver()
@@ -47,7 +47,7 @@ def test_overlapped_launches_give_the_plain_graphs_results(device, update):
     the same inputs in the same order, so everything equals the plain graph's run bit for bit. In
     the graph, beside: bond forces and point update, 2 kernels a step, every edge but the first
     node's programmatic (2 x 100 - 1); apart: bond forces, the structures' one-thread update
-    (which does not wait first: its incoming edge stays plain), point update: 2 a step less one."""
+    (which does not wait: its incoming edge stays plain), point update: 2 a step less one."""
     cfg = _pushed_plate()
     sim = Sim(cfg, device)
     (plain, _), (overlapped, stepper) = _run(sim, cfg, False, update), _run(sim, cfg, True, update)

@@ -1,11 +1,11 @@
 """The step's CUDA graph as the driver holds it: its kernel nodes counted, and the edges into
-kernels that start with the hardware's wait for the grid before them (kernels/grid_dependency.py)
+kernels that wait in hardware for the grid before them (kernels/grid_dependency.py)
 made programmatic, so that each such kernel launches while the one before it finishes.
 
 A programmatic edge from the upstream kernel's launch-order port lets the downstream grid launch
-once every upstream block has started; the downstream kernel's first act, in every thread, is
-`griddepcontrol.wait`, which returns when the upstream grid has finished and its writes are
-visible. The results are those of plain edges, bit for bit (tests/test_graph_overlap.py).
+once every upstream block has started; the downstream kernel reads the model's arrays and then,
+before anything of the state, waits (`griddepcontrol.wait`) until the upstream grid has finished
+and its writes are visible. The results are those of plain edges, bit for bit (tests/test_graph_overlap.py).
 Driver API through ctypes (CUDA 12.3+ for edge data); where anything is missing, the graph is
 left as captured.
 """
@@ -115,8 +115,9 @@ def waiting_functions(device) -> set[int]:
 
 def overlap_kernels(graph) -> int:
     """Make each edge between two kernel nodes of the (not yet instantiated) Warp graph whose
-    downstream kernel waits first, and has that edge alone, programmatic from the upstream's
-    launch-order port. Returns the edges made so; 0 on a card older than compute capability 9.0."""
+    downstream kernel waits (kernels/grid_dependency.waits_first), and has that edge alone,
+    programmatic from the upstream's launch-order port. Returns the edges made so; 0 on a card
+    older than compute capability 9.0, or where the graph holds memory nodes."""
     d = graph.device
     cuda = _driver()
     if cuda is None or not d.is_cuda or d.arch < WAITING_ARCH or graph.graph_exec is not None:
