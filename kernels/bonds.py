@@ -74,7 +74,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                       protected_points: bool, unroll: int = UNROLL,
                       capped: bool = False, corrected: bool = False, stencil: bool = False, tail: bool = False,
                       fast_math: bool = False, references: bool = False, max_registers: int = 0,
-                      beside: bool = False, lanes: int = 1, one_division: bool = False):
+                      beside: bool = False, lanes: int = 1, one_division: bool = False, loads_ahead: bool = False):
     """With `tail`, the thread that finishes last then runs the structures' update
     (kernels/structure.py), which needs the whole launch's broken-bond counts: one launch. With
     `beside`, the launch's first warp runs that update instead, alongside the bonds, leaving the
@@ -88,7 +88,11 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     slot arithmetic is by a constant (H100: 1-2% a step on the ice case and the large blocks).
     With `one_division` (CUDA), the stretch and the force's 1/r come from one reciprocal,
     w = 1 / (denominator r): s = numerator (r w), 1/r = denominator w, each a few ulp from the
-    exactly rounded quotient (`divides_once`)."""
+    exactly rounded quotient (`divides_once`). With `loads_ahead`, for a grid resident at once, a
+    thread loads the model's values (x0, its bond count, its first partners) before it waits for the
+    kernel before (kernels/grid_dependency.py), else it waits first: only the first wave starts during
+    the kernel before, and in a grid of several the loads ahead cost (H100, the stencil 1e7 block:
+    230.3 -> 228.9 G bond updates/s)."""
     references = references and stencil
     vec3 = vec3_of(scalar)
     length, reciprocal = rounded_funcs(scalar, branchless=not fast_math)  # kernels/rounded.py
@@ -158,20 +162,26 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         every: wp.int32,
         threads: wp.int32,
     ):
+        if wp.static(not loads_ahead):
+            wait_for_prior_grids()  # first, in every thread (kernels/grid_dependency.py)
         t = wp.tid()
         if wp.static(beside):
             if t < LEAD_THREADS:  # a warp of its own, so that no bond thread waits on it
-                wait_for_prior_grids()
+                if wp.static(loads_ahead):
+                    wait_for_prior_grids()
                 if t == 0:
                     advance_structures(structures, u, dt64, every, 1)
                 return
             t -= LEAD_THREADS
         lane = t / points_here  # consecutive threads: consecutive points, one lane
         i = t - lane * points_here + first_point
-        # Up to the wait, only the model's arrays, which no kernel writes (kernels/grid_dependency.py)
+        # With `loads_ahead`, up to the wait only the model's arrays, which no kernel writes
         xi_i = vec3()
         if wp.static(not references):
             xi_i = load_vec3(x0, i)
+        u_i = vec3()
+        if wp.static(not loads_ahead):
+            u_i = load_vec3(u, i)
         count = load_int(bond_count, i)
         cell = wp.vec3i()
         row = int(0)
@@ -199,8 +209,9 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                                       offsets, class_rows, row)
                 next_numbers[q] = number
                 next_partners[q] = j
-        wait_for_prior_grids()
-        u_i = load_vec3(u, i)
+        if wp.static(loads_ahead):
+            wait_for_prior_grids()
+            u_i = load_vec3(u, i)
         while k < count:
             # Load `unroll` slots (k, k + lanes, ...), then their partners, then evaluate.
             slots = ints()
@@ -363,16 +374,18 @@ def divides_once(model: ModelArrays) -> bool:
     return wp.get_device(model.device).is_cuda
 
 
+def one_wave(threads: int, registers: int, device) -> bool:
+    """Whether a CUDA launch of `threads` threads at `registers` a thread is resident at once."""
+    d = wp.get_device(device)
+    return d.is_cuda and -(-threads // BLOCK_THREADS) <= d.sm_count * (REGISTERS_PER_SM // (registers * BLOCK_THREADS))
+
+
 def bond_registers(scalar, threads: int, device) -> int:
     """The bond kernel's register cap on CUDA for a launch of `threads` threads: CUDA_REGISTERS,
     or ONE_WAVE_REGISTERS where a float32 grid fits the device in one wave with them."""
-    cap = CUDA_REGISTERS[scalar]
-    d = wp.get_device(device)
-    if not d.is_cuda or scalar != wp.float32:
-        return cap
-    blocks = -(-threads // BLOCK_THREADS)
-    resident = d.sm_count * (REGISTERS_PER_SM // (ONE_WAVE_REGISTERS * BLOCK_THREADS))
-    return ONE_WAVE_REGISTERS if blocks <= resident else cap
+    if scalar == wp.float32 and one_wave(threads, ONE_WAVE_REGISTERS, device):
+        return ONE_WAVE_REGISTERS
+    return CUDA_REGISTERS[scalar]
 
 
 def takes_tail(plan: LaunchPlan) -> bool:
@@ -409,14 +422,16 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
         structures, (dt_s, every), leading = structures_of(m, state), update, LEAD_THREADS if beside else 0
     bounds = plan.partition_bounds
     largest_launch = leading + max(hi - lo for lo, hi in zip(bounds[:-1], bounds[1:])) * plan.lanes
+    registers = bond_registers(m.scalar, largest_launch, m.device)
     kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
                                m.unbreakable is not None, capped=m.broken_bonds_push,
                                corrected=m.bond_factor is not None, stencil=m.stencil is not None,
                                tail=update is not None and not beside, fast_math=plan.fast_math,
                                references=takes_reference_table(m),
-                               max_registers=bond_registers(m.scalar, largest_launch, m.device),
+                               max_registers=registers,
                                beside=update is not None and beside,
-                               lanes=plan.lanes, one_division=divides_once(m))
+                               lanes=plan.lanes, one_division=divides_once(m),
+                               loads_ahead=one_wave(largest_launch, registers, m.device))
     inputs = [m.x0, state.u, m.partner_input, m.bond_count, *m.layout_inputs, m.reference_input, state.bond_alive,
               state.plastic_stretch, m.unbreakable, m.bond_factor, m.c0, m.inv_delta2, m.volume_m3,
               1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield, m.s_cap]

@@ -41,13 +41,18 @@ def _edge_types(stepper) -> list[tuple[bool, int]]:
     return edges
 
 
+@pytest.mark.parametrize("one_wave", [True, False])
 @pytest.mark.parametrize("update", ["beside", "apart"])
-def test_overlapped_launches_give_the_plain_graphs_results(device, update):
+def test_overlapped_launches_give_the_plain_graphs_results(device, update, one_wave, monkeypatch):
     """The pushed plate breaks and yields bonds within its 300 steps: overlapped launches read
-    the same inputs in the same order, so everything equals the plain graph's run bit for bit. In
+    the same inputs in the same order, so everything equals the plain graph's run bit for bit;
+    with the bond kernel of a grid of one wave (the model's loads before the wait) and of one of
+    several (the wait first; the plate's grid taken for one by patching kernels/bonds.one_wave). In
     the graph, beside: bond forces and point update, 2 kernels a step, every edge but the first
     node's programmatic (2 x 100 - 1); apart: bond forces, the structures' one-thread update
     (which does not wait: its incoming edge stays plain), point update: 2 a step less one."""
+    if not one_wave:
+        monkeypatch.setattr("warp_pd.kernels.bonds.one_wave", lambda *args: False)
     cfg = _pushed_plate()
     sim = Sim(cfg, device)
     (plain, _), (overlapped, stepper) = _run(sim, cfg, False, update), _run(sim, cfg, True, update)
