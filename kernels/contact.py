@@ -14,6 +14,7 @@ the cylinders' count is fixed when it is compiled, so that their values are load
 """
 
 import functools
+from typing import Any
 
 import warp as wp
 
@@ -106,22 +107,13 @@ def relocation_func(scalar, cylinders: int):
 
 @functools.cache
 def cylinder_loads(cylinders: int):
-    """(load_rows, load_values): the cylinders' centres or axes, and their radii, as values of a
-    thread (up to HELD_CYLINDERS)."""
-    rows, values = cylinder_types(cylinders)
+    """load_held(array, held): the cylinders' centres, axes or radii from `array` into `held`,
+    `cylinder_types`' values of a thread (up to HELD_CYLINDERS): `load_held(axis, rows())`."""
 
     @wp.func
-    def load_rows(a: wp.array(dtype=wp.vec3d)):
-        out = rows()
+    def load_held(a: Any, held: Any):
         for b in range(wp.static(cylinders)):
-            out[b] = a[b]
-        return out
+            held[b] = a[b]
+        return held
 
-    @wp.func
-    def load_values(a: wp.array(dtype=wp.float64)):
-        out = values()
-        for b in range(wp.static(cylinders)):
-            out[b] = a[b]
-        return out
-
-    return load_rows, load_values
+    return load_held

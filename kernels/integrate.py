@@ -15,7 +15,7 @@ import functools
 import numpy as np
 import warp as wp
 
-from .contact import HELD_CYLINDERS, cylinder_loads, relocation_func
+from .contact import HELD_CYLINDERS, cylinder_loads, cylinder_types, relocation_func
 from .grid_dependency import wait_for_prior_grids, waits_first
 from .launch import launch
 from .structure import LEAD_THREADS, NO_STRUCTURES, Structures, record_counts_of_last_step, structures_of
@@ -62,7 +62,8 @@ def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool,
     if relocates:
         relocated = relocation_func(scalar, cylinders)
         if cylinders <= HELD_CYLINDERS:
-            load_rows, load_values = cylinder_loads(cylinders)
+            load_held = cylinder_loads(cylinders)
+            rows, values = cylinder_types(cylinders)
 
     @wp.kernel(module="unique", enable_backward=False)
     def integrate(
@@ -102,7 +103,7 @@ def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool,
         if wp.static(relocates):
             x_i = x0[i]
             if wp.static(cylinders <= HELD_CYLINDERS):
-                axes, radii = load_rows(axis), load_values(radius)
+                axes, radii = load_held(axis, rows()), load_held(radius, values())
             else:
                 axes, radii = axis, radius
         mask = vec3()
@@ -124,7 +125,7 @@ def point_update_kernel(scalar, has_bc: bool, integrates: bool, relocates: bool,
         u_i = u[i]
         if wp.static(relocates):
             if wp.static(cylinders <= HELD_CYLINDERS):
-                centers = load_rows(center)  # the structures' update moves them each step
+                centers = load_held(center, rows())  # the structures' update moves them each step
             else:
                 centers = center
         vi = v_i
