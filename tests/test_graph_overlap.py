@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 import warp as wp
 
+from warp_pd.kernels.grid_dependency import wait_for_prior_grids, waits_first
+
 from .conftest import Sim
 from .test_contact import _pushed_plate
 
@@ -69,3 +71,33 @@ def test_overlapped_launches_give_the_plain_graphs_results(device, update, one_w
     assert len(programmatic) == 2 * BLOCK - 1 and all(programmatic)
     plain_edges = len(edges) - len(programmatic)
     assert plain_edges == (0 if update == "beside" else BLOCK)  # apart: each edge into the update
+
+
+@wp.kernel
+def _add_one(a: wp.array(dtype=wp.float32)):
+    wait_for_prior_grids()
+    i = wp.tid()
+    a[i] = a[i] + wp.float32(1.0)
+
+
+def test_a_graph_that_allocates_keeps_its_plain_edges(device):
+    """Three launches of a kernel that waits: captured alone, their two edges become programmatic
+    and the graph adds 3; captured with an allocation first (memory nodes, whose graphs the driver
+    will not change edges of), the graph is left as captured and still adds 3."""
+    from warp_pd.cuda_graph import overlap_kernels
+
+    d = wp.get_device(device)
+    if not d.is_cuda:
+        pytest.skip("CUDA graphs only")
+    waits_first(_add_one)
+    a = wp.zeros(256, dtype=wp.float32, device=device)
+    for allocates in (False, True):
+        with wp.ScopedCapture(device=device, force_module_load=True) as capture:
+            if allocates:
+                wp.zeros(256, dtype=wp.float32, device=device)
+            for _ in range(3):
+                wp.launch(_add_one, dim=256, inputs=[a], device=device)
+        edges = overlap_kernels(capture.graph)
+        assert edges == (0 if allocates or d.arch < 90 else 2)
+        wp.capture_launch(capture.graph)
+        assert np.array_equal(a.numpy(), np.full(256, 3.0 * (1 + allocates), dtype=np.float32))
