@@ -2,14 +2,14 @@
 
 In a CUDA graph each kernel normally starts only once the kernel before it has finished and its
 writes are flushed: the card drains, then fills again with the next grid. A graph edge of the
-programmatic kind (warp_pd/graph_overlap.py) lets the next grid launch as soon as every block of
+programmatic kind (warp_pd/cuda_graph.py) lets the next grid launch as soon as every block of
 the one before it has started, so that its blocks are placed on the multiprocessors while the
 last blocks before them still run. Before `wait_for_prior_grids`, the hardware's wait for the
 whole grid before it to finish with its writes visible (`griddepcontrol.wait`), such a kernel
 may read only what no kernel of a step writes (the model's arrays: reference positions,
 partners, bond counts, boundary sets, the cylinders' axes and radii) and write nothing: the
 kernel before it, and the one before that, may still be running. Every thread that reads or
-writes the state waits first, so that the kernel's own end still implies the end of everything
+writes the state waits before it does, so that the kernel's own end implies the end of everything
 before it, as a plain edge does. Loading the model's values first overlaps their round trips with
 the kernel before (H100, the base case: 1.434-1.444 s with the wait first, 1.341-1.345 s with the
 model's loads before it; docs/performance.md).
