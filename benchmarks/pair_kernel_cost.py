@@ -28,7 +28,7 @@ from warp_pd.warp_start import quiet_warp
 
 quiet_warp()
 wp.init()
-import warp_pd.kernels.bonds as bonds  # noqa: E402
+import warp_pd.kernels.cpu_bonds as cpu_bonds  # noqa: E402
 from warp_pd.bench import _precompress, block_scenario  # noqa: E402
 from warp_pd.kernels.types import BROKEN_BELOW  # noqa: E402
 from warp_pd.model import build_model  # noqa: E402
@@ -54,10 +54,10 @@ ap.add_argument("--rounds", type=int, default=15)
 ap.add_argument("--settle", type=int, default=300, help="steps before timing")
 args = ap.parse_args()
 
-source = pathlib.Path(bonds.__file__).with_name("pairs.py").read_text()
+source = pathlib.Path(cpu_bonds.__file__).with_name("pairs.py").read_text()
 source = source.replace("from .", "from warp_pd.kernels.")  # the copies live outside the package
 tmp = pathlib.Path(tempfile.mkdtemp())
-variants = {"shipped": bonds.pair_force_kernel}
+variants = {"shipped": cpu_bonds.pair_force_kernel}
 for name, edits in EDITS.items():
     text = source
     for old, new in edits:
@@ -72,7 +72,7 @@ for name, edits in EDITS.items():
     spec.loader.exec_module(module)
     variants[name] = module.pair_force_kernel
 
-config = block_scenario(args.size, "float32")
+config = block_scenario(args.size, "float32", evaluation="pairs")  # the pair kernel, not the default packets
 config = dataclasses.replace(config, numerics=dataclasses.replace(config.numerics, cpu_threads=args.threads))
 model = build_model(config, "cpu")
 times = {name: [] for name in variants}
@@ -87,16 +87,16 @@ with Solver(model, config.numerics, config.output.series_every_steps) as solver:
     real = np.arange(stretch.shape[0])[:, None] < counts[None, :]
     dead = int((real & (stretch >= BROKEN_BELOW)).sum())
     for name, kernel in variants.items():  # compile each
-        bonds.pair_force_kernel = kernel
-        bonds.eval_pair_forces(model, state, solver.plan)
+        cpu_bonds.pair_force_kernel = kernel
+        cpu_bonds.eval_pair_forces(model, state, solver.plan)
     for _ in range(args.rounds):
         for name, kernel in variants.items():
-            bonds.pair_force_kernel = kernel  # looked up at each launch
+            cpu_bonds.pair_force_kernel = kernel  # looked up at each launch
             t0 = time.perf_counter()
             for _ in range(10):
-                bonds.eval_pair_forces(model, state, solver.plan)
+                cpu_bonds.eval_pair_forces(model, state, solver.plan)
             times[name].append((time.perf_counter() - t0) / 10 * 1e3)
-        bonds.pair_force_kernel = variants["shipped"]
+        cpu_bonds.pair_force_kernel = variants["shipped"]
         t0 = time.perf_counter()
         for _ in range(10):
             solver.step(state, config.time.dt_s)  # the settled block: the same work every step

@@ -18,7 +18,8 @@ quiet_warp()
 wp.init()
 import warp_pd.kernels.launch as launches  # noqa: E402
 from warp_pd.bench import _precompress, block_scenario, ice_scenario  # noqa: E402
-from warp_pd.kernels.bonds import eval_bond_forces, pair_force_launch  # noqa: E402
+from warp_pd.kernels.bonds import eval_bond_forces  # noqa: E402
+from warp_pd.kernels.cpu_bonds import pair_force_launch  # noqa: E402
 from warp_pd.kernels.integrate import integrate  # noqa: E402
 from warp_pd.model import build_model  # noqa: E402
 from warp_pd.solver import Solver  # noqa: E402
