@@ -53,6 +53,8 @@ def test_overlapped_launches_give_the_plain_graphs_results(device, update, one_w
     the graph, beside: bond forces and point update, 2 kernels a step, every edge but the first
     node's programmatic (2 x 100 - 1); apart: bond forces, the structures' one-thread update
     (which does not wait: its incoming edge stays plain), point update: 2 a step less one."""
+    if not wp.get_device(device).is_cuda:
+        pytest.skip("CUDA graphs only: the CPU launches each kernel plainly, overlap or not")
     if not one_wave:
         monkeypatch.setattr("warp_pd.kernels.bonds.one_wave", lambda *args: False)
     cfg = _pushed_plate()
@@ -62,7 +64,7 @@ def test_overlapped_launches_give_the_plain_graphs_results(device, update, one_w
         assert np.array_equal(a, b)
     assert plain[4] > 0 and np.abs(plain[3]).max() > 0  # bonds broke and yielded
     d = wp.get_device(device)
-    if not d.is_cuda or d.arch < 90:
+    if d.arch < 90:
         assert stepper.overlapped_edges == 0
         return
     assert stepper.overlapped_edges == 2 * BLOCK - 1

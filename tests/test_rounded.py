@@ -1,7 +1,9 @@
 """The branchless float32 length and reciprocal (kernels/rounded.py) are CUDA's exactly rounded
-ones, bit for bit, over the range a bond's geometry can take and beyond it."""
+ones, bit for bit, over the range a bond's geometry can take and beyond it. On the CPU both are
+Warp's own length and division, so there is nothing to compare: CUDA only."""
 
 import numpy as np
+import pytest
 import warp as wp
 
 from warp_pd.kernels.rounded import SMALLEST_FAST_SQUARE, length32, reciprocal32
@@ -23,6 +25,8 @@ def both_reciprocals(x: wp.array(dtype=wp.float32), ours: wp.array(dtype=wp.floa
 
 
 def run(kernel, values, device):
+    if not device.startswith("cuda"):
+        pytest.skip("on the CPU kernels/rounded.py is Warp's own length and division")
     values = wp.array(values, dtype=wp.vec3f if values.ndim == 2 else wp.float32, device=device)
     ours = wp.zeros(values.shape[0], dtype=wp.float32, device=device)
     warps = wp.zeros_like(ours)
@@ -47,16 +51,13 @@ def test_length_is_warps_exactly_rounded_length(device):
 
 def test_length_of_a_vanishing_vector_is_zero(device):
     # below the fast path's range, a squared length under 2^-101 (a length under 6.3e-16 m), the
-    # length is taken as 0 (CUDA) or is exact (CPU)
+    # length is taken as 0
     rng = np.random.default_rng(7)
     a = (rng.standard_normal((4096, 3)) * 10.0 ** rng.uniform(-25, -16, (4096, 1))).astype(np.float32)
     a = a[(a.astype(np.float64) ** 2).sum(axis=1) < 0.5 * SMALLEST_FAST_SQUARE]
     ours, warps = run(both_lengths, a, device)
     assert a.shape[0] > 1000 and np.all(warps < np.sqrt(SMALLEST_FAST_SQUARE))
-    if device.startswith("cuda"):
-        assert np.all(ours == 0.0)
-    else:
-        assert np.array_equal(ours, warps)
+    assert np.all(ours == 0.0)
 
 
 def test_reciprocal_is_warps_exactly_rounded_division(device):
