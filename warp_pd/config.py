@@ -304,8 +304,9 @@ class Numerics:
         choices=("auto", "pairs", "packets", "directed"))
     bond_layout: str = spec(
         "'stencil': a point's partners and their reference positions from the lattice index (no stored "
-        "partner: 4 B less per bond); 'explicit': stored per bond; 'auto': explicit where "
-        "it fits the device, else stencil", "auto",
+        "partner: 4 B less per bond); 'explicit': stored per bond; 'auto': on CUDA the stencil for bodies of "
+        "2^18 points or more (one thread a point; faster there on the H100), else explicit where it fits the "
+        "device, else stencil", "auto",
         choices=("auto", "stencil", "explicit"))
     bond_lanes: int = spec(
         "threads sharing each point's bonds (1, 2, 4, ... 32); 0 picks: one on the CPU, on CUDA enough "
