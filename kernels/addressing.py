@@ -3,25 +3,38 @@
 Warp's `a[b, i]` wraps negative indices (i < 0 counts from the end) and multiplies each index
 by its stride in 64 bits: three integer instructions a dimension for the wrap and a 64 x 64-bit
 product, per load. The bond loops index only from 0 up, so these take the address as
-data + b * stride0 + i * stride1 with unsigned 32 x 32 -> 64-bit products (one multiply-add
-each on CUDA). The strides are the array's own, so any layout (bond-major, point-major, a
-view) is addressed as Warp would address it; the values loaded are the same.
+(data + i * stride1) + b * stride0 with unsigned 32 x 32 -> 64-bit products. On CUDA each product
+is PTX's mul.wide.u32, which the assembler fuses with the add into one wide multiply-add; with
+plain C the compiler widened the loop-invariant stride to 64 bits outside the loop and then added
+its zero high word at every load. The point's part, data + i * stride1, is the same for all
+its slots and computed once. The strides are the array's own, so any layout (bond-major,
+point-major, a view) is addressed as Warp would address it; the values loaded are the same.
 """
 
 import functools
 
 import warp as wp
 
-_OFFSET_2D = "(size_t)(unsigned)b * (unsigned)a.strides[0] + (size_t)(unsigned)i * (unsigned)a.strides[1]"
-_OFFSET_1D = "(size_t)(unsigned)i * (unsigned)a.strides[0]"
-_AT_2D = f"(*(decltype(a.data))((char*)a.data + {_OFFSET_2D}))"
-_AT_1D = f"(*(decltype(a.data))((char*)a.data + {_OFFSET_1D}))"
+_WIDE = """
+#if defined(__CUDA_ARCH__)
+#define WPD_WIDE(x, y, out) asm("mul.wide.u32 %0, %1, %2;" : "=l"(out) : "r"((unsigned)(x)), "r"((unsigned)(y)))
+#else
+#define WPD_WIDE(x, y, out) (out = (unsigned long long)(unsigned)(x) * (unsigned)(y))
+#endif
+"""
+_PART_2D = ""
+_PART_1D = _WIDE + """
+    unsigned long long oi;
+    WPD_WIDE(i, a.strides[0], oi);
+"""
+_AT_2D = "(*(decltype(a.data))((char*)a.data + (size_t)(unsigned)b * (unsigned)a.strides[0] + (size_t)(unsigned)i * (unsigned)a.strides[1]))"
+_AT_1D = "(*(decltype(a.data))((char*)a.data + oi))"
 
 
 @functools.cache
 def slot_load(dtype):
     """slot_load(dtype)(a, b, i) -> a[b, i], for a 2-D array of `dtype` and b, i >= 0."""
-    @wp.func_native(f"return {_AT_2D};")
+    @wp.func_native(_PART_2D + f"return {_AT_2D};")
     def load(a: wp.array2d(dtype=dtype), b: wp.int32, i: wp.int32) -> dtype: ...
     return load
 
@@ -29,7 +42,7 @@ def slot_load(dtype):
 @functools.cache
 def slot_store(dtype):
     """slot_store(dtype)(a, b, i, value): a[b, i] = value, for b, i >= 0."""
-    @wp.func_native(f"{_AT_2D} = value;")
+    @wp.func_native(_PART_2D + f"{_AT_2D} = value;")
     def store(a: wp.array2d(dtype=dtype), b: wp.int32, i: wp.int32, value: dtype): ...
     return store
 
@@ -37,6 +50,62 @@ def slot_store(dtype):
 @functools.cache
 def point_load(dtype):
     """point_load(dtype)(a, i) -> a[i], for a 1-D array of `dtype` and i >= 0."""
-    @wp.func_native(f"return {_AT_1D};")
+    @wp.func_native(_PART_1D + f"return {_AT_1D};")
     def load(a: wp.array(dtype=dtype), i: wp.int32) -> dtype: ...
     return load
+
+
+
+vec5f = wp.types.vector(5, wp.float32)
+_OFFSET_RECORD = _WIDE + """
+unsigned long long oi;
+WPD_WIDE(i, 2 * sizeof(wp::vec4f), oi);
+const char* p = (const char*)a.data + oi;
+wp::vec_t<5, float> r;
+#if defined(__CUDA_ARCH__)
+const float4 v = *(const float4*)p;
+r[0] = v.x; r[1] = v.y; r[2] = v.z; r[3] = v.w;
+#else
+for (int k = 0; k < 4; ++k) r[k] = ((const float*)p)[k];
+#endif
+r[4] = *(const float*)(p + sizeof(wp::vec4f));
+return r;
+"""
+
+
+@wp.func_native(_OFFSET_RECORD)
+def load_offset_record(a: wp.array(dtype=wp.vec4f), i: wp.int32) -> vec5f:
+    """(a[2i][0..3], a[2i + 1][0]) for i >= 0: on CUDA one 128-bit load and one 32-bit load from
+    the same address register. `a` must be contiguous (a whole array of Warp's, whose allocations
+    also put its entries on the 16-byte boundaries the 128-bit load needs)."""
+    ...
+
+
+_PTX = {wp.float32: ("f32", "f", "float"), wp.float64: ("f64", "d", "double")}
+
+
+@functools.cache
+def point_slot_funcs(dtype):
+    """(slots_of, load_at, store_at) for a 2-D per-slot array of float `dtype`: slots_of(a, i)
+    is the address of a[0, i], once per point; load_at(a, at, b) and store_at(a, at, b, value)
+    reach a[b, i] from it in one wide multiply-add (global loads and stores on CUDA)."""
+    suffix, constraint, c_type = _PTX[dtype]
+    base = _WIDE + "unsigned long long oi;\nWPD_WIDE(i, a.strides[1], oi);\nreturn (unsigned long long)a.data + oi;\n"
+    row = _WIDE + "unsigned long long ob;\nWPD_WIDE(b, a.strides[0], ob);\n"
+    load = row + (f"#if defined(__CUDA_ARCH__)\n{c_type} v;\n"
+                  f'asm("ld.global.{suffix} %0, [%1];" : "={constraint}"(v) : "l"(at + ob));\nreturn v;\n'
+                  "#else\nreturn *(decltype(a.data))(at + ob);\n#endif\n")
+    store = row + ("#if defined(__CUDA_ARCH__)\n"
+                   f'asm volatile("st.global.{suffix} [%0], %1;" :: "l"(at + ob), "{constraint}"(value) : "memory");\n'
+                   "#else\n*(decltype(a.data))(at + ob) = value;\n#endif\n")
+
+    @wp.func_native(base)
+    def slots_of(a: wp.array2d(dtype=dtype), i: wp.int32) -> wp.uint64: ...
+
+    @wp.func_native(load)
+    def load_at(a: wp.array2d(dtype=dtype), at: wp.uint64, b: wp.int32) -> dtype: ...
+
+    @wp.func_native(store)
+    def store_at(a: wp.array2d(dtype=dtype), at: wp.uint64, b: wp.int32, value: dtype): ...
+
+    return slots_of, load_at, store_at

@@ -1,10 +1,12 @@
 """The bond loops' own addressing (kernels/addressing.py) reaches the element Warp's a[b, i] and
-a[i] reach, in either memory order of the per-slot arrays and past 2^31 bytes."""
+a[i] reach, in either memory order of the per-slot arrays, in both precisions and past 2^31 bytes."""
 
 import numpy as np
 import warp as wp
 
-from warp_pd.kernels.addressing import point_load, slot_load, slot_store
+import pytest
+
+from warp_pd.kernels.addressing import load_offset_record, point_load, point_slot_funcs, slot_load, slot_store, vec5f
 from warp_pd.kernels.slots import bond_major, new_slot_array, storage_order
 
 load_f32, store_f32 = slot_load(wp.float32), slot_store(wp.float32)
@@ -23,11 +25,11 @@ def read_both_ways(a: wp.array2d(dtype=wp.float32), v: wp.array(dtype=wp.vec3), 
     store_f32(moved, b, i, a[b, i])
 
 
-def slot_array(values: np.ndarray, bond_major: bool, device) -> wp.array:
+def slot_array(values: np.ndarray, bond_major: bool, device, dtype=wp.float32) -> wp.array:
     """values (slots, n) in one memory order: k * n + i, or i * slots + k (a transposed view)."""
     if bond_major:
-        return wp.array(values, dtype=wp.float32, device=device)
-    return wp.array(np.ascontiguousarray(values.T), dtype=wp.float32, device=device).transpose()
+        return wp.array(values, dtype=dtype, device=device)
+    return wp.array(np.ascontiguousarray(values.T), dtype=dtype, device=device).transpose()
 
 
 def test_the_same_elements_as_warps_indexing_in_both_memory_orders(device):
@@ -67,4 +69,71 @@ def test_slots_past_2_to_the_31_bytes(device):
     last = (127 * n + n - 1) if bond_major(device) else ((n - 1) * max_bonds + 127)
     assert last > 2**31 - 1 and flat[last] == 6
     assert int(flat.sum(dtype=np.int64)) == 5 + 6  # the two entries, nothing written elsewhere
+    del a, flat
+
+
+def point_slot_kernel(dtype):
+    slots_of, load_at, store_at = point_slot_funcs(dtype)
+
+    @wp.kernel(module="unique")
+    def through_the_point(a: wp.array2d(dtype=dtype), ours: wp.array2d(dtype=dtype), moved: wp.array2d(dtype=dtype)):
+        b, i = wp.tid()
+        ours[b, i] = load_at(a, slots_of(a, i), b)
+        store_at(moved, slots_of(moved, i), b, a[b, i] * dtype(2.0))
+
+    return through_the_point
+
+
+@pytest.mark.parametrize("precision", ["float32", "float64"])
+def test_a_points_slots_from_its_first_slots_address(device, precision):
+    """load_at / store_at from slots_of(a, i) reach a[b, i] (global loads and stores on CUDA)."""
+    dtype, np_type = {"float32": (wp.float32, np.float32), "float64": (wp.float64, np.float64)}[precision]
+    values = np.random.default_rng(4).standard_normal((9, 11)).astype(np_type)
+    for major in (True, False):
+        a = slot_array(values, major, device, dtype)
+        moved = slot_array(np.zeros_like(values), major, device, dtype)
+        ours = wp.zeros((9, 11), dtype=dtype, device=device)
+        wp.launch(point_slot_kernel(dtype), dim=(9, 11), inputs=[a, ours, moved], device=device)
+        assert np.array_equal(ours.numpy(), values)
+        assert np.array_equal(moved.numpy(), values * 2)  # x 2 is exact
+
+
+@wp.kernel
+def read_records(a: wp.array(dtype=wp.vec4f), out: wp.array(dtype=vec5f)):
+    i = wp.tid()
+    out[i] = load_offset_record(a, i)
+
+
+def test_an_offsets_record_is_its_two_entries(device):
+    """Record i: entry 2i whole and the first word of entry 2i + 1 (the stencil's table)."""
+    values = np.random.default_rng(5).standard_normal((2 * 37, 4)).astype(np.float32)
+    a = wp.array(values, dtype=wp.vec4f, device=device)
+    out = wp.zeros(37, dtype=vec5f, device=device)
+    wp.launch(read_records, dim=37, inputs=[a, out], device=device)
+    assert np.array_equal(out.numpy(), np.column_stack([values[0::2], values[1::2, 0]]))
+
+
+slots_of32, load_at32, store_at32 = point_slot_funcs(wp.float32)
+
+
+@wp.kernel
+def far_stretch(a: wp.array2d(dtype=wp.float32), first_point: wp.int32, seen: wp.array(dtype=wp.float32)):
+    i = first_point + wp.tid()
+    at = slots_of32(a, i)
+    store_at32(a, at, a.shape[0] - 1, wp.float32(i - first_point + 5))
+    seen[wp.tid()] = load_at32(a, at, a.shape[0] - 1)
+
+
+def test_a_points_slots_past_2_to_the_31_bytes(device):
+    """128 slots x (2^22 + 2) points of float32: the last slot of the last points lies past byte
+    2^31 in either memory order, where a signed 32-bit product would wrap."""
+    max_bonds, n = 128, 2**22 + 2
+    a = new_slot_array(max_bonds, n, wp.float32, device, fill=0)
+    seen = wp.zeros(2, dtype=wp.float32, device=device)
+    wp.launch(far_stretch, dim=2, inputs=[a, n - 2, seen], device=device)
+    assert seen.numpy().tolist() == [5.0, 6.0]
+    flat = storage_order(a.numpy(), bond_major(device))
+    last = (127 * n + n - 1) if bond_major(device) else ((n - 1) * max_bonds + 127)
+    assert 4 * last > 2**31 - 1 and flat[last] == 6.0
+    assert float(flat.sum(dtype=np.float64)) == 5.0 + 6.0
     del a, flat
