@@ -26,7 +26,7 @@ import functools
 
 import warp as wp
 
-from .addressing import point_load, slot_load, slot_store
+from .addressing import load_offset_record, point_load, point_slot_funcs, slot_load, slot_store
 from .cpu_bonds import eval_packet_forces, eval_pair_forces
 from .finish import last_to_finish
 from .fixed_point import damage_quanta
@@ -106,8 +106,18 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     # the inner loop's loads and stores, without Warp's negative-index wrap (kernels/addressing.py)
     load_vec3, load_vec4, load_offset = point_load(vec3), point_load(vec4), point_load(wp.vec4i)
     load_int = point_load(wp.int32)
-    load_stretch, store_stretch = slot_load(scalar), slot_store(scalar)
+    load_stretch = slot_load(scalar)
+    stretch_slots_of, load_stretch_at, store_stretch_at = point_slot_funcs(scalar)
     load_flag, store_flag, load_partner = slot_load(wp.uint8), slot_store(wp.uint8), slot_load(wp.int32)
+
+    @wp.func
+    def offset_record(reference: wp.array(dtype=vec4), number: wp.int32):
+        """(xi [m], |xi| [m], c(|xi|) V [N/m^3]) of stencil offset `number` (warp_pd/stencil.py)."""
+        if wp.static(scalar == wp.float32):
+            r = load_offset_record(reference, number)  # one 128-bit load and one more on CUDA
+            return vec3(r[0], r[1], r[2]), r[3], r[4]
+        ref = load_vec4(reference, 2 * number)
+        return vec3(ref[0], ref[1], ref[2]), ref[3], load_vec4(reference, 2 * number + 1)[0]
 
     @wp.func
     def next_slot(b: wp.int32, i: wp.int32, count: wp.int32, partner: wp.array2d(dtype=wp.int32),
@@ -117,7 +127,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         partner (explicit; number 0), or both from the stencil's tables (`references`); (0, 0)
         where the slot's offset is looked up as its positions are (the stencil without the table)."""
         if wp.static(references):
-            number = offset_number(b, count, stencil_size, class_rows, row)
+            number = wp.int32(_load_row(class_rows, row + b))
             return number, i + load_offset(offsets, number)[3]
         if wp.static(not stencil):
             return 0, load_partner(partner, b, i)
@@ -199,6 +209,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         if wp.static(plastic):
             rest_is_quiet = rest_is_quiet and s_yield >= scalar(0.0)
         k = lane
+        sp_at = stretch_slots_of(plastic_stretch, i)  # the address of its slot 0's plastic stretch
         # The next batch's partners are loaded while this batch's positions arrive.
         next_partners = ints()
         next_numbers = ints()
@@ -220,14 +231,16 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
             sp_old = scalars()
             x_j = vectors()  # with `references`: xi itself
             r0_table = scalars()
+            stiffness = scalars()  # with `references`: c(|xi|) V from the table
             for q in range(unroll):
                 kq = k + q * lanes
                 b = wp.min(kq, count - 1)  # past the end: a valid slot, ignored
                 slots[q] = b
                 if wp.static(references):
-                    ref = load_vec4(reference, next_numbers[q])
-                    x_j[q] = vec3(ref[0], ref[1], ref[2])
-                    r0_table[q] = ref[3]
+                    xi_table, r0_entry, stiffness_entry = offset_record(reference, next_numbers[q])
+                    x_j[q] = xi_table
+                    r0_table[q] = r0_entry
+                    stiffness[q] = stiffness_entry
                     partners[q] = next_partners[q]
                 elif wp.static(stencil):
                     offset = load_offset(offsets, offset_number(b, count, stencil_size, class_rows, row))
@@ -238,7 +251,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                 if kq < count:
                     live[q] = 1
                 if wp.static(plastic):
-                    sp_old[q] = load_stretch(plastic_stretch, b, i)
+                    sp_old[q] = load_stretch_at(plastic_stretch, sp_at, b)
                 dead = False
                 if wp.static(in_stretch):
                     dead = sp_old[q] >= scalar(BROKEN_BELOW)
@@ -318,7 +331,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                                     broke = False
                             if broke:
                                 if wp.static(in_stretch):
-                                    store_stretch(plastic_stretch, b, i, scalar(BROKEN_STRETCH))
+                                    store_stretch_at(plastic_stretch, sp_at, b, scalar(BROKEN_STRETCH))
                                 else:
                                     store_flag(alive, b, i, wp.uint8(0))
                                 newly += 1
@@ -329,14 +342,21 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                                 if s - sp < -s_yield:
                                     if not held_elastic(unbreakable, i, j, wp.static(protected_points)):
                                         sp = s + s_yield
-                                        store_stretch(plastic_stretch, b, i, sp)
+                                        store_stretch_at(plastic_stretch, sp_at, b, sp)
                                 elastic = s - sp
-                    c = c0
-                    if wp.static(parabolic):
-                        c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
-                    if wp.static(corrected):
-                        c = c * load_stretch(bond_factor, b, i)  # surface correction (kernels/surface.py)
-                    pull = c * elastic * volume
+                    pull = scalar(0.0)
+                    if wp.static(references):
+                        cv = stiffness[q]
+                        if wp.static(corrected):
+                            cv = cv * load_stretch(bond_factor, b, i)  # surface correction (kernels/surface.py)
+                        pull = cv * elastic
+                    else:
+                        c = c0
+                        if wp.static(parabolic):
+                            c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
+                        if wp.static(corrected):
+                            c = c * load_stretch(bond_factor, b, i)  # surface correction (kernels/surface.py)
+                        pull = c * elastic * volume
                     # selected, not branched to (H100: 1.3-2.6% on the large blocks): a broken bond
                     # adds nothing, nor does pull = 0 (+-0 would not change f's bits), rare here
                     adds = (not broke) and r > scalar(0.0) and pull != scalar(0.0)

@@ -213,6 +213,16 @@ def micromodulus_scale(config: Scenario) -> float:
     return 54.0 * K / (math.pi * delta**4)
 
 
+def bond_stiffness(config: Scenario):
+    """c(r0) V [N/m^3] of a bond of reference length r0 [m]: the micromodulus (Eq 3, or Eq 4's
+    parabola c0 (1 - r0^2 / delta^2)) times the point volume dx^3, as the bond kernels take it."""
+    c0, volume = micromodulus_scale(config), config.body.dx**3
+    inv_delta2 = 1.0 / (config.body.horizon_ratio * config.body.dx) ** 2
+    if config.body.micromodulus == "parabolic":
+        return lambda r0: c0 * (1.0 - r0 * r0 * inv_delta2) * volume
+    return lambda r0: np.full_like(r0, c0 * volume)
+
+
 def _cylinders(config: Scenario, points: np.ndarray, device: str) -> Cylinders:
     names, c0, vel, axes, radii, load, motions = [], [], [], [], [], [], []
     sdof_cylinder, mass, stiff, damp = -1, 1.0, 0.0, 0.0
@@ -282,7 +292,8 @@ def build_model(config: Scenario, device: str, timings: dict | None = None) -> M
     stencil, partner = None, None
     try:
         if layout == "stencil":
-            stencil = build_stencil(body.shape, body.origin_m, dx, body.horizon_ratio, BOND_TOLERANCE, scalar, device)
+            stencil = build_stencil(body.shape, body.origin_m, dx, body.horizon_ratio, BOND_TOLERANCE, scalar, device,
+                                    stiffness=bond_stiffness(config))
             counts = stencil.class_count_host[stencil.point_class_host]
             max_bonds = int(counts.max())
             slot_stride, point_stride = slot_strides(n, max_bonds, device)

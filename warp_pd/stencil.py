@@ -18,7 +18,9 @@ On CUDA the directed kernel instead takes each offset's reference vector d dx an
 from a table of the stencil's own (`references`, computed in float64 and rounded once): no
 positions gathered, no square root for r0. Those differ from x0_j - x0_i, a difference of two
 rounded positions, by round-off (the table's are the nearer to the lattice's), which is what the
-kernel's bound on the two layouts' agreement there allows.
+kernel's bound on the two layouts' agreement there allows. The same table holds each offset's
+bond stiffness c(|xi|) V (the micromodulus at that length times the point volume, also from
+float64), which the kernel would otherwise compute per bond.
 """
 
 from __future__ import annotations
@@ -49,7 +51,9 @@ class Stencil:
     slot_of: wp.array  # int16, classes * S: compacted slot of stencil number s in the class, -1 if absent
     opposite: wp.array  # int32 per stencil number: that of -d
     coords: wp.array  # vec3 per axis coordinate (n0 + n1 + n2): x0's component along that axis [m]
-    references: wp.array  # vec4 per stencil number: its reference vector d dx [m] and length [m]
+    # vec4, two per stencil number k: [2k] its reference vector d dx [m] and length [m], [2k + 1][0]
+    # its bond stiffness c(|d dx|) V [N/m^3] (16-byte entries, for one 128-bit load on CUDA)
+    references: wp.array
 
     @property
     def size(self) -> int:
@@ -77,10 +81,13 @@ def _axis_classes(n: int, reach: int) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return cls.astype(np.int64), keys // (reach + 1), keys % (reach + 1)
 
 
-def build_stencil(shape, origin_m, dx_m: float, horizon_ratio: float, tolerance: float, scalar, device) -> Stencil:
+def build_stencil(shape, origin_m, dx_m: float, horizon_ratio: float, tolerance: float, scalar, device,
+                  stiffness=None) -> Stencil:
     """The stencil of a cell-centred box lattice (warp_pd.geometry.lattice_points) whose bonds
     join points within horizon_ratio (1 + tolerance) spacings: the bulk family
-    (warp_pd.surface.bulk_offsets) less the offsets no point of so thin a box can have."""
+    (warp_pd.surface.bulk_offsets) less the offsets no point of so thin a box can have.
+    `stiffness(r0)`: the bond stiffness c V [N/m^3] at reference lengths r0 [m] (float64 arrays);
+    None leaves it 0 in the table."""
     order = lattice_axes_order(shape)
     dims = tuple(int(shape[a]) for a in order)
     d = np.rint(bulk_offsets(horizon_ratio, tolerance)).astype(np.int64).reshape(-1, 3)
@@ -127,7 +134,10 @@ def build_stencil(shape, origin_m, dx_m: float, horizon_ratio: float, tolerance:
     np_scalar = wp.dtype_to_numpy(scalar)
     steps = np.zeros((S, 3), dtype=np.int64)
     steps[:, list(order)] = d  # index axis p is physical axis order[p]
-    references = lattice_bond_vectors(steps, dx_m).astype(np_scalar)
+    vectors = lattice_bond_vectors(steps, dx_m)
+    references = np.zeros((2 * S, 4))
+    references[0::2] = vectors
+    references[1::2, 0] = stiffness(vectors[:, 3]) if stiffness is not None else 0.0
 
     def arr(a, dtype):
         return wp.array(a, dtype=dtype, device=device)
@@ -138,5 +148,5 @@ def build_stencil(shape, origin_m, dx_m: float, horizon_ratio: float, tolerance:
         offsets=arr(offsets, wp.vec4i), class_rows=arr(rows.ravel(), wp.int16), class_step=arr(step, wp.int32),
         class_first_upper=arr(first_upper, wp.int32), slot_of=arr(slot_of.ravel(), wp.int16),
         opposite=arr(opposite, wp.int32), coords=arr(coords.astype(np_scalar), vec3_of(scalar)),
-        references=arr(references, wp.types.vector(4, scalar)))
+        references=arr(references.astype(np_scalar), wp.types.vector(4, scalar)))
 
