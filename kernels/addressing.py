@@ -81,12 +81,12 @@ def load_offset_record(a: wp.array(dtype=wp.vec4f), i: wp.int32) -> vec5f:
     ...
 
 
-_PTX = {wp.float32: ("f32", "f", "float"), wp.float64: ("f64", "d", "double")}
+_PTX = {wp.float32: ("f32", "f", "float"), wp.float64: ("f64", "d", "double"), wp.int32: ("s32", "r", "int")}
 
 
 @functools.cache
 def point_slot_funcs(dtype):
-    """(slots_of, load_at, store_at) for a 2-D per-slot array of float `dtype`: slots_of(a, i)
+    """(slots_of, load_at, store_at) for a 2-D per-slot array of `dtype` (float32, float64, int32): slots_of(a, i)
     is the address of a[0, i], once per point; load_at(a, at, b) and store_at(a, at, b, value)
     reach a[b, i] from it in one wide multiply-add (global loads and stores on CUDA)."""
     suffix, constraint, c_type = _PTX[dtype]

@@ -108,7 +108,8 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     load_int = point_load(wp.int32)
     load_stretch = slot_load(scalar)
     stretch_slots_of, load_stretch_at, store_stretch_at = point_slot_funcs(scalar)
-    load_flag, store_flag, load_partner = slot_load(wp.uint8), slot_store(wp.uint8), slot_load(wp.int32)
+    load_flag, store_flag = slot_load(wp.uint8), slot_store(wp.uint8)
+    partner_slots_of, load_partner_at, _ = point_slot_funcs(wp.int32)
 
     @wp.func
     def offset_record(reference: wp.array(dtype=vec4), number: wp.int32):
@@ -120,17 +121,19 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         return vec3(ref[0], ref[1], ref[2]), ref[3], load_vec4(reference, 2 * number + 1)[0]
 
     @wp.func
-    def next_slot(b: wp.int32, i: wp.int32, count: wp.int32, partner: wp.array2d(dtype=wp.int32),
-                  stencil_size: wp.int32, offsets: wp.array(dtype=wp.vec4i), class_rows: wp.array(dtype=wp.int16),
-                  row: wp.int32):
+    def next_slot(b: wp.int32, i: wp.int32, partner: wp.array2d(dtype=wp.int32), partner_at: wp.uint64,
+                  offsets: wp.array(dtype=wp.vec4i), class_rows: wp.array(dtype=wp.int16), row: wp.int32):
         """(offset number, partner) of point i's slot b, as a batch ahead needs them: the stored
-        partner (explicit; number 0), or both from the stencil's tables (`references`); (0, 0)
-        where the slot's offset is looked up as its positions are (the stencil without the table)."""
+        partner (explicit; number 0; partner_at = partner_slots_of(partner, i)), or both from the
+        stencil's tables (`references`); (0, 0) where the slot's offset is looked up as its
+        positions are (the stencil without the table)."""
         if wp.static(references):
+            # from the class row for every point: an interior point's row is 0, 1, ..., so one load
+            # spares the predicated lookup that `offset_number` issues for every slot
             number = wp.int32(_load_row(class_rows, row + b))
             return number, i + load_offset(offsets, number)[3]
         if wp.static(not stencil):
-            return 0, load_partner(partner, b, i)
+            return 0, load_partner_at(partner, partner_at, b)
         return 0, 0
 
     @wp.kernel(module="unique", enable_backward=False, module_options={"fast_math": fast_math},
@@ -211,12 +214,15 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         k = lane
         sp_at = stretch_slots_of(plastic_stretch, i)  # the address of its slot 0's plastic stretch
         # The next batch's partners are loaded while this batch's positions arrive.
+        partner_at = wp.uint64(0)
+        if wp.static(not stencil):
+            partner_at = partner_slots_of(partner, i)  # the address of its slot 0's partner
         next_partners = ints()
         next_numbers = ints()
         if count > 0:
             for q in range(unroll):
-                number, j = next_slot(wp.min(lane + q * lanes, count - 1), i, count, partner, stencil_size,
-                                      offsets, class_rows, row)
+                number, j = next_slot(wp.min(lane + q * lanes, count - 1), i, partner, partner_at, offsets,
+                                      class_rows, row)
                 next_numbers[q] = number
                 next_partners[q] = j
         if wp.static(loads_ahead):
@@ -268,8 +274,8 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                     x_j[q] = load_vec3(x0, partners[q])
                 u_j[q] = load_vec3(u, partners[q])
             for q in range(unroll):
-                number, j = next_slot(wp.min(k + (unroll + q) * lanes, count - 1), i, count, partner, stencil_size,
-                                      offsets, class_rows, row)
+                number, j = next_slot(wp.min(k + (unroll + q) * lanes, count - 1), i, partner, partner_at, offsets,
+                                      class_rows, row)
                 next_numbers[q] = number
                 next_partners[q] = j
             for q in range(unroll):

@@ -84,11 +84,12 @@ def point_slot_kernel(dtype):
     return through_the_point
 
 
-@pytest.mark.parametrize("precision", ["float32", "float64"])
+@pytest.mark.parametrize("precision", ["float32", "float64", "int32"])
 def test_a_points_slots_from_its_first_slots_address(device, precision):
     """load_at / store_at from slots_of(a, i) reach a[b, i] (global loads and stores on CUDA)."""
-    dtype, np_type = {"float32": (wp.float32, np.float32), "float64": (wp.float64, np.float64)}[precision]
-    values = np.random.default_rng(4).standard_normal((9, 11)).astype(np_type)
+    dtype, np_type = {"float32": (wp.float32, np.float32), "float64": (wp.float64, np.float64),
+                      "int32": (wp.int32, np.int32)}[precision]
+    values = (np.random.default_rng(4).standard_normal((9, 11)) * 1000).astype(np_type)
     for major in (True, False):
         a = slot_array(values, major, device, dtype)
         moved = slot_array(np.zeros_like(values), major, device, dtype)
