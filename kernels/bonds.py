@@ -32,7 +32,7 @@ from .finish import last_to_finish
 from .fixed_point import damage_quanta
 from .grid_dependency import wait_for_prior_grids, waits_first
 from .launch import LaunchPlan, launch, launch_together
-from .rounded import rounded_funcs
+from .rounded import length_inverse_func, rounded_funcs
 from .stencil import cell_class, cell_shift, lattice_cell, position_func
 from .structure import LEAD_THREADS, NO_STRUCTURES, Structures, advance_func, structures_of
 from .types import BROKEN_BELOW, BROKEN_STRETCH, ModelArrays, StateArrays, held_elastic, vec3_of
@@ -95,6 +95,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     references = references and stencil
     vec3 = vec3_of(scalar)
     length, reciprocal = rounded_funcs(scalar, branchless=not fast_math)  # kernels/rounded.py
+    length_inverse = length_inverse_func(scalar, branchless=not fast_math)
     vec4 = wp.types.vector(4, scalar)
     advance_structures = advance_func(scalar, counts=not beside)
     cell_position = position_func(vec3)
@@ -283,11 +284,14 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                 b = slots[q]
                 eta = u_j[q] - u_i
                 # s = numerator / denominator
+                inv_r = scalar(0.0)
                 if wp.static(references):
                     xi = x_j[q]
                     r0 = r0_table[q]
                     y = xi + eta
-                    r = length(y)
+                    r_and_inverse = length_inverse(y)
+                    r = r_and_inverse[0]
+                    inv_r = r_and_inverse[1]  # used where r > 0
                     # the table's r0 need not be |xi| as rounded here: (r^2 - r0^2) / (r0 (r + r0)),
                     # r^2 - r0^2 = eta . (xi + y), is exactly 0 at rest (and has no cancellation)
                     numerator = wp.dot(eta, xi + y)
@@ -315,8 +319,10 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                 # (H100: the ice case 0.0181 -> 0.0170 ms a step, the explicit 1e7 block 183 -> 200 G).
                 go = wp.where(moving or not rest_is_quiet, live[q], 0)
                 if go != 0:
-                    inv_r = scalar(0.0)
-                    if wp.static(one_division):
+                    if wp.static(one_division and references):
+                        # denominator > 0, even at r = 0, where s = -r0^2 / r0^2 = -1 to round-off
+                        s = numerator * reciprocal(denominator)
+                    elif wp.static(one_division):
                         w = reciprocal(denominator * r)
                         s = wp.where(r > scalar(0.0), numerator * (r * w), scalar(-1.0))  # r = 0: s = -1
                         inv_r = denominator * w

@@ -11,6 +11,7 @@ finite for 0, for |x| >= 2^126 and for denormals, where 1/x would be inf, tiny o
 caller must not use it there. On the CPU both are Warp's own length and division.
 """
 
+import functools
 from typing import Any
 
 import warp as wp
@@ -33,6 +34,23 @@ _LENGTH = """
 #endif
 """
 
+# The same length, with the square root's reciprocal estimate beside it: 1/r within 2^-22.9 of
+# itself (PTX rsqrt.approx), for a force's direction y / r without a division.
+_LENGTH_INVERSE = """
+#if defined(__CUDA_ARCH__)
+    float x = __fmaf_rn(a[2], a[2], __fmaf_rn(a[0], a[0], __fmul_rn(a[1], a[1])));  // as wp::length contracts
+    float rs;
+    asm("rsqrt.approx.ftz.f32 %0, %1;" : "=f"(rs) : "f"(x));
+    float r = __fmul_rn(x, rs);
+    float e = __fmaf_rn(-r, r, x);
+    r = __fmaf_rn(e, __fmul_rn(rs, 0.5f), r);
+    return wp::vec2f(x >= __int_as_float(0x0d000000) ? r : 0.0f, rs);  // 2^-101
+#else
+    float r = wp::length(a);
+    return wp::vec2f(r, 1.0f / r);
+#endif
+"""
+
 _RECIPROCAL = """
 #if defined(__CUDA_ARCH__)
     float r;
@@ -49,6 +67,12 @@ _RECIPROCAL = """
 def length32(a: wp.vec3f) -> wp.float32: ...
 
 
+@wp.func_native(_LENGTH_INVERSE)
+def length_inverse32(a: wp.vec3f) -> wp.vec2f:
+    """(length32(a), about 1 / |a|): the reciprocal square root's hardware estimate on CUDA."""
+    ...
+
+
 @wp.func_native(_RECIPROCAL)
 def reciprocal32(x: wp.float32) -> wp.float32: ...
 
@@ -61,6 +85,21 @@ def plain_length(a: Any):
 @wp.func
 def plain_reciprocal(x: Any):
     return type(x)(1.0) / x
+
+
+@functools.cache
+def length_inverse_func(scalar, branchless: bool = True):
+    """length_inverse32, or where `rounded_funcs` gives Warp's own, its length and 1 / length."""
+    if scalar == wp.float32 and branchless:
+        return length_inverse32
+    vec2 = wp.types.vector(2, scalar)
+
+    @wp.func
+    def plain_length_inverse(a: wp.types.vector(3, scalar)):
+        r = wp.length(a)
+        return vec2(r, scalar(1.0) / r)
+
+    return plain_length_inverse
 
 
 def rounded_funcs(scalar, branchless: bool = True):

@@ -1,5 +1,6 @@
 """The directed kernel's stretch and 1/r from one reciprocal (CUDA's default, kernels/bonds.py:
-divides_once), built here on every device: within a few ulp of the two exactly rounded
+divides_once; with the stencil's table, the stretch from one reciprocal and 1/r from the square
+root's estimate), built here on every device: within a few ulp of the two exactly rounded
 divisions, and the same law at the extremes."""
 
 import numpy as np
@@ -9,6 +10,7 @@ import warp_pd.kernels.bonds as bonds
 from warp_pd.kernels.bonds import eval_bond_forces
 
 from .strained_block import strained_block_accelerations
+from .conftest import Sim, make_scenario
 from .test_bond_law import two_points
 
 
@@ -30,7 +32,8 @@ def test_one_division_moves_the_forces_by_round_off_only(device, layout, referen
     rms = lambda a, b: float(np.sqrt(np.mean((a - b) ** 2)))  # noqa: E731
     assert not np.array_equal(one, two)  # the other arithmetic did run
     # s = numerator (r w) with w = 1/(denominator r) adds about 3 eps (two more roundings,
-    # eps = 2^-24) to s, and 1/r = denominator w about 2 eps to the force's direction.
+    # eps = 2^-24) to s, and 1/r = denominator w about 2 eps to the force's direction; with the
+    # table, s = numerator (1/denominator) adds 1 eps, and 1/r, rsqrt's estimate (CUDA), 2^-22.9.
     if not references:
         # Here float32's error in s = (r - r0)/r0 is the cancellation in r - r0, about
         # 2 eps r0/|r - r0| = 2e4 eps relative at |s| = 1e-4: the two forms differ by ~1e-4 of
@@ -52,6 +55,25 @@ def test_a_bond_pressed_to_zero_length_breaks_in_compression(device, one_divisio
     sim = two_points(device, kernel="directed")
     model, state = sim.model, sim.state
     u = np.zeros((2, 3))
+    u[1, 0] = -model.dx_m
+    state.u.assign(u)
+    eval_bond_forces(model, state, sim.solver.plan)
+    assert state.broken_total.numpy().sum() == 2
+    assert np.all(state.acceleration() == 0.0)
+
+
+def test_a_stencil_bond_pressed_to_zero_length_breaks_in_compression(device, monkeypatch):
+    # float32 with the table (CUDA's own arithmetic, built here on every device): at r = 0 the
+    # stretch eta . (xi + y) / (r0 (r + r0)) = -r0^2 / r0^2 = -1 to round-off, below s_c, and the
+    # bond adds nothing (its 1/r, infinite, is not used where r = 0).
+    monkeypatch.setattr(bonds, "divides_once", lambda model: True)
+    monkeypatch.setattr(bonds, "takes_reference_table", lambda model: model.stencil is not None)
+    cfg = make_scenario(body={"points": [2, 1, 1], "spacing_m": 0.1, "horizon_ratio": 1.5},
+                        numerics={"precision": "float32", "bond_evaluation": "directed", "bond_layout": "stencil"})
+    sim = Sim(cfg, device)
+    model, state = sim.model, sim.state
+    assert model.bond_layout == "stencil" and model.n_bonds == 2
+    u = np.zeros((2, 3), dtype=np.float32)
     u[1, 0] = -model.dx_m
     state.u.assign(u)
     eval_bond_forces(model, state, sim.solver.plan)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import warp as wp
 
-from warp_pd.kernels.rounded import SMALLEST_FAST_SQUARE, length32, reciprocal32
+from warp_pd.kernels.rounded import SMALLEST_FAST_SQUARE, length32, length_inverse32, reciprocal32
 
 
 @wp.kernel
@@ -22,6 +22,13 @@ def both_reciprocals(x: wp.array(dtype=wp.float32), ours: wp.array(dtype=wp.floa
     i = wp.tid()
     ours[i] = reciprocal32(x[i])
     warps[i] = wp.float32(1.0) / x[i]
+
+
+@wp.kernel
+def length_and_inverse(a: wp.array(dtype=wp.vec3f), ours: wp.array(dtype=wp.vec2f), lengths: wp.array(dtype=wp.float32)):
+    i = wp.tid()
+    ours[i] = length_inverse32(a[i])
+    lengths[i] = length32(a[i])
 
 
 def run(kernel, values, device):
@@ -67,3 +74,21 @@ def test_reciprocal_is_warps_exactly_rounded_division(device):
     x = rng.choice([-1.0, 1.0], n) * 2.0 ** rng.uniform(-120, 120, n)
     ours, warps = run(both_reciprocals, x.astype(np.float32), device)
     assert np.array_equal(ours.view(np.uint32), warps.view(np.uint32))
+
+
+def test_length_with_its_inverse_estimate(device):
+    # the same length as length32, bit for bit, and 1/|a| from rsqrt.approx: PTX's bound on its
+    # relative error is 2^-22.9 (about 1.1 ulp), and the squared length it takes carries three
+    # roundings (3 u relative, u = 2^-24), half of which its reciprocal square root inherits
+    if not device.startswith("cuda"):
+        pytest.skip("on the CPU kernels/rounded.py is Warp's own length and division")
+    rng = np.random.default_rng(8)
+    a = (rng.standard_normal((1 << 16, 3)) * 10.0 ** rng.uniform(-12, 12, (1 << 16, 1))).astype(np.float32)
+    a_dev = wp.array(a, dtype=wp.vec3f, device=device)
+    ours = wp.zeros(a.shape[0], dtype=wp.vec2f, device=device)
+    lengths = wp.zeros(a.shape[0], dtype=wp.float32, device=device)
+    wp.launch(length_and_inverse, dim=a.shape[0], inputs=[a_dev, ours, lengths], device=device)
+    r, inverse = ours.numpy()[:, 0], ours.numpy()[:, 1].astype(np.float64)
+    assert np.array_equal(r.view(np.uint32), lengths.numpy().view(np.uint32))
+    exact = 1.0 / np.sqrt((a.astype(np.float64) ** 2).sum(axis=1))
+    assert np.max(np.abs(inverse / exact - 1.0)) <= 2.0**-22.9 + 1.5 * 2.0**-24
