@@ -85,10 +85,9 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     `max_registers` (CUDA; 0: the compiler's choice) caps the registers a thread, for more
     threads resident per multiprocessor. `lanes`, the threads a point, is built in, so that the
     slot arithmetic is by a constant (H100: 1-2% a step on the ice case and the large blocks).
-    With `one_division` (CUDA), no bond divides twice: 1/r is the square root's own estimate
-    (kernels/rounded.py: length_inverse32), and s = (r - r0) (1/r0), 1/r0 the estimate of r0's
-    square root, or with the stencil's table s = numerator (1 / (r0 (r + r0))); each a few ulp from
-    the exactly rounded quotient (`divides_once`). With `loads_ahead`, for a grid resident at once, a
+    With `one_division` (CUDA), the stretch and the force's 1/r come from one reciprocal,
+    w = 1 / (denominator r): s = numerator (r w), 1/r = denominator w, each a few ulp from the
+    exactly rounded quotient (`divides_once`). With `loads_ahead`, for a grid resident at once, a
     thread loads the model's values (x0, its bond count, its first partners) before it waits for the
     kernel before (kernels/grid_dependency.py), else it waits first: only the first wave starts during
     the kernel before, and in a grid of several the loads ahead cost (H100, the stencil 1e7 block:
@@ -203,7 +202,6 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
             cell = lattice_cell(i, dims)
             row = cell_class(cell, dims, class_step) * stencil_size
         f = vec3()
-        inv_r0 = scalar(0.0)
         newly = int(0)
         # At s = 0 = s_p a bond breaks only if s_0 <= 0 or s_c >= 0 and yields only if s_Y < 0,
         # so with the thresholds a material has, a bond at rest does nothing (its c finite).
@@ -300,17 +298,9 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                     denominator = r0 * (r + r0)
                 else:
                     xi = x_j[q] - xi_i
+                    r0 = length(xi)
                     y = xi + eta
-                    if wp.static(one_division):
-                        r0_and_inverse = length_inverse(xi)
-                        r_and_inverse = length_inverse(y)
-                        r0 = r0_and_inverse[0]
-                        r = r_and_inverse[0]
-                        inv_r0 = r0_and_inverse[1]
-                        inv_r = r_and_inverse[1]  # used where r > 0
-                    else:
-                        r0 = length(xi)
-                        r = length(y)
+                    r = length(y)
                     numerator = r - r0
                     denominator = r0
                 # At rest (s = 0, no plastic stretch) a bond pulls nothing and neither breaks nor
@@ -333,7 +323,9 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                         # denominator > 0, even at r = 0, where s = -r0^2 / r0^2 = -1 to round-off
                         s = numerator * reciprocal(denominator)
                     elif wp.static(one_division):
-                        s = numerator * inv_r0  # r - r0 is exact (Sterbenz); at r = 0, -r0 / r0 = -1
+                        w = reciprocal(denominator * r)
+                        s = wp.where(r > scalar(0.0), numerator * (r * w), scalar(-1.0))  # r = 0: s = -1
+                        inv_r = denominator * w
                     else:
                         s = numerator / denominator
                     broke = False
@@ -405,9 +397,8 @@ def takes_reference_table(model: ModelArrays) -> bool:
 
 
 def divides_once(model: ModelArrays) -> bool:
-    """Whether the directed kernel takes a bond's stretch and 1/r without two divisions (at most
-    one reciprocal, the rest from its square roots' estimates): on CUDA, where each exactly
-    rounded division is a dozen instructions of a bond's ~90; on the CPU it
+    """Whether the directed kernel takes a bond's stretch and 1/r from one reciprocal: on CUDA,
+    where each exactly rounded division is a dozen instructions of a bond's ~140; on the CPU it
     divides twice, so that there the directed kernel repeats the pairs' and packets' arithmetic.
     The stretch moves by a few ulp, against float32's cancellation in r - r0 of about
     2 eps r0 / |r - r0| (docs/accuracy.md)."""

@@ -1,6 +1,6 @@
-"""The directed kernel's stretch and 1/r without two divisions (CUDA's default, kernels/bonds.py:
-divides_once: 1/r and 1/r0 from the square roots' estimates; with the stencil's table, the stretch
-from one reciprocal), built here on every device: within a few ulp of the two exactly rounded
+"""The directed kernel's stretch and 1/r from one reciprocal (CUDA's default, kernels/bonds.py:
+divides_once; with the stencil's table, the stretch from one reciprocal and 1/r from the square
+root's estimate), built here on every device: within a few ulp of the two exactly rounded
 divisions, and the same law at the extremes."""
 
 import numpy as np
@@ -31,9 +31,9 @@ def test_one_division_moves_the_forces_by_round_off_only(device, layout, referen
     exact, two, one = block("float64", False), block("float32", False), block("float32", True)
     rms = lambda a, b: float(np.sqrt(np.mean((a - b) ** 2)))  # noqa: E731
     assert not np.array_equal(one, two)  # the other arithmetic did run
-    # s = (r - r0) (1/r0) and the force's direction y (1/r), each reciprocal rsqrt's estimate on
-    # CUDA (2^-22.9, about 2 eps, eps = 2^-24) or exactly rounded on the CPU, add a few eps to
-    # each; with the table, s = numerator (1/denominator) adds 1 eps.
+    # s = numerator (r w) with w = 1/(denominator r) adds about 3 eps (two more roundings,
+    # eps = 2^-24) to s, and 1/r = denominator w about 2 eps to the force's direction; with the
+    # table, s = numerator (1/denominator) adds 1 eps, and 1/r, rsqrt's estimate (CUDA), 2^-22.9.
     if not references:
         # Here float32's error in s = (r - r0)/r0 is the cancellation in r - r0, about
         # 2 eps r0/|r - r0| = 2e4 eps relative at |s| = 1e-4: the two forms differ by ~1e-4 of
