@@ -20,31 +20,33 @@ import warp as wp
 # finite float.
 SMALLEST_FAST_SQUARE = 2.0**-101
 
-_LENGTH = """
-#if defined(__CUDA_ARCH__)
+# x = |a|^2 as wp::length contracts it, its reciprocal square root's estimate rs, and the
+# exactly rounded r = sqrt(x) from one refinement of x rs (CUDA's fast path).
+_SQUARE_ROOT = """
     float x = __fmaf_rn(a[2], a[2], __fmaf_rn(a[0], a[0], __fmul_rn(a[1], a[1])));  // as wp::length contracts
     float rs;
     asm("rsqrt.approx.ftz.f32 %0, %1;" : "=f"(rs) : "f"(x));
     float r = __fmul_rn(x, rs);
     float e = __fmaf_rn(-r, r, x);
     r = __fmaf_rn(e, __fmul_rn(rs, 0.5f), r);
-    return x >= __int_as_float(0x0d000000) ? r : 0.0f;  // 2^-101
+"""
+_GUARDED = "x >= __int_as_float(0x0d000000) ? r : 0.0f"  # 2^-101
+
+_LENGTH = f"""
+#if defined(__CUDA_ARCH__)
+{_SQUARE_ROOT}
+    return {_GUARDED};
 #else
     return wp::length(a);
 #endif
 """
 
-# The same length, with the square root's reciprocal estimate beside it: 1/r within 2^-22.9 of
-# itself (PTX rsqrt.approx), for a force's direction y / r without a division.
-_LENGTH_INVERSE = """
+# The same length, with the square root's reciprocal estimate beside it: 1/r within 2^-22.9
+# relative (PTX rsqrt.approx), for a force's direction y / r without a division.
+_LENGTH_INVERSE = f"""
 #if defined(__CUDA_ARCH__)
-    float x = __fmaf_rn(a[2], a[2], __fmaf_rn(a[0], a[0], __fmul_rn(a[1], a[1])));  // as wp::length contracts
-    float rs;
-    asm("rsqrt.approx.ftz.f32 %0, %1;" : "=f"(rs) : "f"(x));
-    float r = __fmul_rn(x, rs);
-    float e = __fmaf_rn(-r, r, x);
-    r = __fmaf_rn(e, __fmul_rn(rs, 0.5f), r);
-    return wp::vec2f(x >= __int_as_float(0x0d000000) ? r : 0.0f, rs);  // 2^-101
+{_SQUARE_ROOT}
+    return wp::vec2f({_GUARDED}, rs);
 #else
     float r = wp::length(a);
     return wp::vec2f(r, 1.0f / r);

@@ -49,27 +49,33 @@ def test_the_same_elements_as_warps_indexing_in_both_memory_orders(device):
 
 
 @wp.kernel
-def far_slots(a: wp.array2d(dtype=wp.uint8), first_point: wp.int32, seen: wp.array(dtype=wp.int32)):
+def far_slots(a: wp.array2d(dtype=wp.uint8), first_point: wp.int32, seen: wp.array(dtype=wp.uint8)):
     i = first_point + wp.tid()
     k = a.shape[0] - 1
     store_u8(a, k, i, wp.uint8(i - first_point + 5))
-    seen[wp.tid()] = wp.int32(load_u8(a, k, i))
+    seen[wp.tid()] = load_u8(a, k, i)
 
 
-def test_slots_past_2_to_the_31_bytes(device):
-    """128 slots x (2^24 + 2) points of uint8: the last points' last slot lies past byte 2^31 in
+def _last_slots_written_past_2_to_the_31_bytes(kernel, dtype, n, device):
+    """Launch `kernel` on the last two points' last slot of a (128, n) per-slot array of `dtype`
+    (it stores 5 and 6 there and reads them back) and check where they landed: past byte 2^31 in
     either memory order, where a signed 32-bit offset would wrap (beyond 2^32, which would take
     an array of over 4 GB, the products are 64-bit by construction: kernels/addressing.py)."""
-    max_bonds, n = 128, 2**24 + 2
-    a = new_slot_array(max_bonds, n, wp.uint8, device, fill=0)
-    seen = wp.zeros(2, dtype=wp.int32, device=device)
-    wp.launch(far_slots, dim=2, inputs=[a, n - 2, seen], device=device)
+    max_bonds = 128
+    a = new_slot_array(max_bonds, n, dtype, device, fill=0)
+    seen = wp.zeros(2, dtype=dtype, device=device)
+    wp.launch(kernel, dim=2, inputs=[a, n - 2, seen], device=device)
     assert seen.numpy().tolist() == [5, 6]
     flat = storage_order(a.numpy(), bond_major(device))
     last = (127 * n + n - 1) if bond_major(device) else ((n - 1) * max_bonds + 127)
-    assert last > 2**31 - 1 and flat[last] == 6
-    assert int(flat.sum(dtype=np.int64)) == 5 + 6  # the two entries, nothing written elsewhere
+    assert last * flat.itemsize > 2**31 - 1 and flat[last] == 6
+    assert flat.sum(dtype=np.float64) == 5 + 6  # the two entries, nothing written elsewhere
     del a, flat
+
+
+def test_slots_past_2_to_the_31_bytes(device):
+    """128 slots x (2^24 + 2) points of uint8, through slot_load and slot_store."""
+    _last_slots_written_past_2_to_the_31_bytes(far_slots, wp.uint8, 2**24 + 2, device)
 
 
 def point_slot_kernel(dtype):
@@ -126,15 +132,5 @@ def far_stretch(a: wp.array2d(dtype=wp.float32), first_point: wp.int32, seen: wp
 
 
 def test_a_points_slots_past_2_to_the_31_bytes(device):
-    """128 slots x (2^22 + 2) points of float32: the last slot of the last points lies past byte
-    2^31 in either memory order, where a signed 32-bit product would wrap."""
-    max_bonds, n = 128, 2**22 + 2
-    a = new_slot_array(max_bonds, n, wp.float32, device, fill=0)
-    seen = wp.zeros(2, dtype=wp.float32, device=device)
-    wp.launch(far_stretch, dim=2, inputs=[a, n - 2, seen], device=device)
-    assert seen.numpy().tolist() == [5.0, 6.0]
-    flat = storage_order(a.numpy(), bond_major(device))
-    last = (127 * n + n - 1) if bond_major(device) else ((n - 1) * max_bonds + 127)
-    assert 4 * last > 2**31 - 1 and flat[last] == 6.0
-    assert float(flat.sum(dtype=np.float64)) == 5.0 + 6.0
-    del a, flat
+    """128 slots x (2^22 + 2) points of float32, through a point's slot row."""
+    _last_slots_written_past_2_to_the_31_bytes(far_stretch, wp.float32, 2**22 + 2, device)
