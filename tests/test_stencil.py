@@ -239,3 +239,21 @@ def test_auto_takes_the_stencil_first_on_cuda_for_bodies_of_one_thread_a_point(d
         cfg = make_scenario(body={"points": [64, 64, 64]})
         assert build_model(cfg, device).bond_layout == "stencil"
         assert build_model(make_scenario(body={"points": [64, 64, 63]}), device).bond_layout == "explicit"
+
+
+@pytest.mark.parametrize("profile", ["parabolic", "constant"])
+def test_the_tables_bond_stiffness_is_the_micromodulus_times_the_volume(profile):
+    # Entry 2k + 1 of the stencil's table holds c(|xi_k|) V, the bond kernels' stiffness at that
+    # offset: Eq 4's c0 (1 - |xi|^2 / delta^2) or Eq 3's constant c, times V = dx^3, computed in
+    # float64 from the exact |xi| = |d| dx and rounded once to float32 (half an ulp; the
+    # parabola's zero at |xi| = delta, the horizon's own offsets, to within an ulp of c0 V).
+    model = build_model(make_scenario(body={"points": [9, 8, 7], "micromodulus": profile},
+                                      numerics={"bond_layout": "stencil"}), "cpu")
+    table = model.stencil.references.numpy()
+    r0 = np.linalg.norm(model.stencil.offsets_host[:, :3].astype(np.float64), axis=1) * model.dx_m
+    shape = 1.0 - r0**2 * model.inv_delta2 if profile == "parabolic" else np.ones_like(r0)
+    expected = model.c0 * shape * model.volume_m3
+    assert np.allclose(table[1::2, 0], expected, rtol=2.0**-24, atol=2.0**-24 * model.c0 * model.volume_m3)
+    assert (expected > 0.5 * model.c0 * model.volume_m3).sum() > len(expected) // 4  # not all at the edge
+    assert np.allclose(table[0::2, 3], r0, rtol=2.0**-24, atol=0)  # next to its |xi|
+    assert not table[1::2, 1:].any()
