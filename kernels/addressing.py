@@ -3,12 +3,13 @@
 Warp's `a[b, i]` wraps negative indices (i < 0 counts from the end) and multiplies each index
 by its stride in 64 bits: three integer instructions a dimension for the wrap and a 64 x 64-bit
 product, per load. The bond loops index only from 0 up, so these take the address as
-(data + i * stride1) + b * stride0 with unsigned 32 x 32 -> 64-bit products. On CUDA each product
-is PTX's mul.wide.u32, which the assembler fuses with the add into one wide multiply-add; with
-plain C the compiler widened the loop-invariant stride to 64 bits outside the loop and then added
-its zero high word at every load. The point's part, data + i * stride1, is the same for all
-its slots and computed once. The strides are the array's own, so any layout (bond-major,
-point-major, a view) is addressed as Warp would address it; the values loaded are the same.
+data + b * stride0 + i * stride1 with unsigned 32 x 32 -> 64-bit products. A point's slot row
+(`point_slot_funcs`) takes data + i * stride1 once per point and each slot from it. On CUDA the
+1-D and row products are PTX's mul.wide.u32, which the assembler fuses with the add into one
+wide multiply-add; with plain C the compiler widened the loop-invariant stride to 64 bits outside
+the loop and then added its zero high word at every load. The strides are the array's own, so
+any layout (bond-major, point-major, a view) is addressed as Warp would address it; the values
+loaded are the same.
 """
 
 import functools
@@ -22,7 +23,6 @@ _WIDE = """
 #define WPD_WIDE(x, y, out) (out = (unsigned long long)(unsigned)(x) * (unsigned)(y))
 #endif
 """
-_PART_2D = ""
 _PART_1D = _WIDE + """
     unsigned long long oi;
     WPD_WIDE(i, a.strides[0], oi);
@@ -34,7 +34,7 @@ _AT_1D = "(*(decltype(a.data))((char*)a.data + oi))"
 @functools.cache
 def slot_load(dtype):
     """slot_load(dtype)(a, b, i) -> a[b, i], for a 2-D array of `dtype` and b, i >= 0."""
-    @wp.func_native(_PART_2D + f"return {_AT_2D};")
+    @wp.func_native(f"return {_AT_2D};")
     def load(a: wp.array2d(dtype=dtype), b: wp.int32, i: wp.int32) -> dtype: ...
     return load
 
@@ -42,7 +42,7 @@ def slot_load(dtype):
 @functools.cache
 def slot_store(dtype):
     """slot_store(dtype)(a, b, i, value): a[b, i] = value, for b, i >= 0."""
-    @wp.func_native(_PART_2D + f"{_AT_2D} = value;")
+    @wp.func_native(f"{_AT_2D} = value;")
     def store(a: wp.array2d(dtype=dtype), b: wp.int32, i: wp.int32, value: dtype): ...
     return store
 
@@ -53,7 +53,6 @@ def point_load(dtype):
     @wp.func_native(_PART_1D + f"return {_AT_1D};")
     def load(a: wp.array(dtype=dtype), i: wp.int32) -> dtype: ...
     return load
-
 
 
 vec5f = wp.types.vector(5, wp.float32)

@@ -32,7 +32,7 @@ from .finish import last_to_finish
 from .fixed_point import damage_quanta
 from .grid_dependency import wait_for_prior_grids, waits_first
 from .launch import LaunchPlan, launch, launch_together
-from .rounded import length_inverse_func, rounded_funcs
+from .rounded import rounded_funcs
 from .stencil import cell_class, cell_shift, lattice_cell, position_func
 from .structure import LEAD_THREADS, NO_STRUCTURES, Structures, advance_func, structures_of
 from .types import BROKEN_BELOW, BROKEN_STRETCH, ModelArrays, StateArrays, held_elastic, vec3_of
@@ -94,8 +94,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     230.3 -> 228.9 G bond updates/s)."""
     references = references and stencil
     vec3 = vec3_of(scalar)
-    length, reciprocal = rounded_funcs(scalar, branchless=not fast_math)  # kernels/rounded.py
-    length_inverse = length_inverse_func(scalar, branchless=not fast_math)
+    length, reciprocal, length_inverse = rounded_funcs(scalar, branchless=not fast_math)  # kernels/rounded.py
     vec4 = wp.types.vector(4, scalar)
     advance_structures = advance_func(scalar, counts=not beside)
     cell_position = position_func(vec3)
@@ -356,19 +355,16 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                                         sp = s + s_yield
                                         store_stretch_at(plastic_stretch, sp_at, b, sp)
                                 elastic = s - sp
-                    pull = scalar(0.0)
+                    c = c0
                     if wp.static(references):
-                        cv = stiffness[q]
-                        if wp.static(corrected):
-                            cv = cv * load_stretch(bond_factor, b, i)  # surface correction (kernels/surface.py)
-                        pull = cv * elastic
-                    else:
-                        c = c0
-                        if wp.static(parabolic):
-                            c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
-                        if wp.static(corrected):
-                            c = c * load_stretch(bond_factor, b, i)  # surface correction (kernels/surface.py)
-                        pull = c * elastic * volume
+                        c = stiffness[q]  # c(|xi|) V, the volume in it
+                    elif wp.static(parabolic):
+                        c = c0 * (scalar(1.0) - r0 * r0 * inv_delta2)
+                    if wp.static(corrected):
+                        c = c * load_stretch(bond_factor, b, i)  # surface correction (kernels/surface.py)
+                    pull = c * elastic
+                    if wp.static(not references):
+                        pull = pull * volume
                     # selected, not branched to (H100: 1.3-2.6% on the large blocks): a broken bond
                     # adds nothing, nor does pull = 0 (+-0 would not change f's bits), rare here
                     adds = (not broke) and r > scalar(0.0) and pull != scalar(0.0)

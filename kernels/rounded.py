@@ -90,10 +90,12 @@ def plain_reciprocal(x: Any):
 
 
 @functools.cache
-def length_inverse_func(scalar, branchless: bool = True):
-    """length_inverse32, or where `rounded_funcs` gives Warp's own, its length and 1 / length."""
+def rounded_funcs(scalar, branchless: bool = True):
+    """(length, reciprocal, length_inverse) of a kernel in `scalar`: the branchless float32 ones,
+    or Warp's own (float64, or `branchless` off: for fast math, which makes Warp's own
+    approximate), length_inverse then giving the length and 1 / length."""
     if scalar == wp.float32 and branchless:
-        return length_inverse32
+        return length32, reciprocal32, length_inverse32
     vec2 = wp.types.vector(2, scalar)
 
     @wp.func
@@ -101,12 +103,4 @@ def length_inverse_func(scalar, branchless: bool = True):
         r = wp.length(a)
         return vec2(r, scalar(1.0) / r)
 
-    return plain_length_inverse
-
-
-def rounded_funcs(scalar, branchless: bool = True):
-    """(length, reciprocal) of a kernel in `scalar`: the branchless float32 ones, or Warp's own
-    (float64, or `branchless` off: for fast math, which makes Warp's own approximate)."""
-    if scalar == wp.float32 and branchless:
-        return length32, reciprocal32
-    return plain_length, plain_reciprocal
+    return plain_length, plain_reciprocal, plain_length_inverse
