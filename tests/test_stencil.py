@@ -11,7 +11,7 @@ import warp as wp
 from warp_pd.kernels import bonds
 from warp_pd.kernels.bonds import eval_bond_forces
 from warp_pd.kernels.types import BROKEN_BELOW
-from warp_pd.model import BOND_TOLERANCE, build_model
+from warp_pd.model import BOND_TOLERANCE, bond_stiffness, build_model
 from warp_pd.stencil import build_stencil
 from .conftest import Sim, make_scenario
 from .roundoff import force_bound, stretch_bound
@@ -139,8 +139,10 @@ def test_explicit_partners_made_from_the_stencil_match_the_search(device):
 
 def test_stencil_tables_are_small():
     # A 90 x 90 x 3 sheet with a 3 dx horizon: the tables are kilobytes, shared by all points.
-    st = build_stencil((90, 90, 3), (0.0, 0.0, 0.0), 0.1, 3.0, BOND_TOLERANCE, wp.float32, "cpu")
-    table_bytes = sum(a.capacity for a in st.inputs + st.pair_inputs if isinstance(a, wp.array))
+    st = build_stencil((90, 90, 3), (0.0, 0.0, 0.0), 0.1, 3.0, BOND_TOLERANCE, wp.float32, "cpu",
+                       stiffness=bond_stiffness(1.0, 1.0, 1.0, parabolic=False))
+    tables = st.inputs + st.pair_inputs + [st.references]
+    table_bytes = sum(a.capacity for a in tables if isinstance(a, wp.array))
     assert st.size == 120  # |d| <= 3 without d = (0, 0, +-3), which no 3-layer sheet holds
     assert table_bytes < 100_000
 
@@ -244,16 +246,22 @@ def test_auto_takes_the_stencil_first_on_cuda_for_bodies_of_one_thread_a_point(d
 @pytest.mark.parametrize("profile", ["parabolic", "constant"])
 def test_the_tables_bond_stiffness_is_the_micromodulus_times_the_volume(profile):
     # Entry 2k + 1 of the stencil's table holds c(|xi_k|) V, the bond kernels' stiffness at that
-    # offset: Eq 4's c0 (1 - |xi|^2 / delta^2) or Eq 3's constant c, times V = dx^3, computed in
-    # float64 from the exact |xi| = |d| dx and rounded once to float32 (half an ulp; the
-    # parabola's zero at |xi| = delta, the horizon's own offsets, to within an ulp of c0 V).
-    model = build_model(make_scenario(body={"points": [9, 8, 7], "micromodulus": profile},
-                                      numerics={"bond_layout": "stencil"}), "cpu")
+    # offset: Eq 4's c0 (1 - |xi|^2 / delta^2), c0 = 54 K / (pi delta^4), or Eq 3's constant
+    # c = 18 K / (pi delta^4), times V = dx^3, from the exact |xi| = |d| dx, rounded once to
+    # float32: within an ulp (half for that rounding, the rest float64's own in another order; the
+    # parabola's zero at |xi| = delta, the horizon's own offsets, within an ulp of c0 V).
+    cfg = make_scenario(body={"points": [9, 8, 7], "micromodulus": profile}, numerics={"bond_layout": "stencil"})
+    model = build_model(cfg, "cpu")
     table = model.stencil.references.numpy()
-    r0 = np.linalg.norm(model.stencil.offsets_host[:, :3].astype(np.float64), axis=1) * model.dx_m
-    shape = 1.0 - r0**2 * model.inv_delta2 if profile == "parabolic" else np.ones_like(r0)
-    expected = model.c0 * shape * model.volume_m3
-    assert np.allclose(table[1::2, 0], expected, rtol=2.0**-24, atol=2.0**-24 * model.c0 * model.volume_m3)
-    assert (expected > 0.5 * model.c0 * model.volume_m3).sum() > len(expected) // 4  # not all at the edge
+    dx, delta, K = cfg.body.dx, cfg.body.horizon_ratio * cfg.body.dx, cfg.material.bulk_modulus_Pa
+    r0 = np.linalg.norm(model.stencil.offsets_host[:, :3].astype(np.float64), axis=1) * dx
+    if profile == "parabolic":
+        peak = 54.0 * K / (np.pi * delta**4) * dx**3
+        expected = peak * (1.0 - (r0 / delta) ** 2)
+    else:
+        peak = 18.0 * K / (np.pi * delta**4) * dx**3
+        expected = np.full_like(r0, peak)
+    assert np.allclose(table[1::2, 0], expected, rtol=2.0**-23, atol=2.0**-24 * peak)
+    assert (expected > 0.5 * peak).sum() > len(expected) // 4  # not all at the horizon's edge
     assert np.allclose(table[0::2, 3], r0, rtol=2.0**-24, atol=0)  # next to its |xi|
     assert not table[1::2, 1:].any()

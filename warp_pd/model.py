@@ -213,14 +213,12 @@ def micromodulus_scale(config: Scenario) -> float:
     return 54.0 * K / (math.pi * delta**4)
 
 
-def bond_stiffness(config: Scenario):
-    """c(r0) V [N/m^3] of a bond of reference length r0 [m]: the micromodulus (Eq 3, or Eq 4's
-    parabola c0 (1 - r0^2 / delta^2)) times the point volume dx^3, as the bond kernels take it."""
-    c0, volume = micromodulus_scale(config), config.body.dx**3
-    inv_delta2 = 1.0 / (config.body.horizon_ratio * config.body.dx) ** 2
-    if config.body.micromodulus == "parabolic":
-        return lambda r0: c0 * (1.0 - r0 * r0 * inv_delta2) * volume
-    return lambda r0: np.full_like(r0, c0 * volume)
+def bond_stiffness(c0: float, inv_delta2: float, volume_m3: float, parabolic: bool):
+    """c(r0) V [N/m^3] of a bond of reference length r0 [m]: the micromodulus (Eq 3's c0, or
+    Eq 4's parabola c0 (1 - r0^2 / delta^2)) times the point volume, as the bond kernels take it."""
+    if parabolic:
+        return lambda r0: c0 * (1.0 - r0 * r0 * inv_delta2) * volume_m3
+    return lambda r0: np.full_like(r0, c0 * volume_m3)
 
 
 def _cylinders(config: Scenario, points: np.ndarray, device: str) -> Cylinders:
@@ -287,13 +285,15 @@ def build_model(config: Scenario, device: str, timings: dict | None = None) -> M
     points = lattice_points(body)
     dx = body.dx
     delta = body.horizon_ratio * dx
+    c0, inv_delta2, volume = micromodulus_scale(config), 1.0 / delta**2, dx**3
+    parabolic = body.micromodulus == "parabolic"
 
     t0 = time.perf_counter()
     stencil, partner = None, None
     try:
         if layout == "stencil":
             stencil = build_stencil(body.shape, body.origin_m, dx, body.horizon_ratio, BOND_TOLERANCE, scalar, device,
-                                    stiffness=bond_stiffness(config))
+                                    stiffness=bond_stiffness(c0, inv_delta2, volume, parabolic))
             counts = stencil.class_count_host[stencil.point_class_host]
             max_bonds = int(counts.max())
             slot_stride, point_stride = slot_strides(n, max_bonds, device)
@@ -329,7 +329,6 @@ def build_model(config: Scenario, device: str, timings: dict | None = None) -> M
     probe_names = list(config.probes)
     probe_idx = [int(np.argmin(((points - np.asarray(p.point_m)) ** 2).sum(axis=1))) for p in config.probes.values()]
     probe_dir = np.asarray([unit(p.direction) for p in config.probes.values()]).reshape(-1, 3)
-    volume = dx**3
     x0_np = points.astype(np.float32 if scalar is wp.float32 else np.float64)
     model = Model(
         device=str(wp.get_device(device)), body_name=body.name, scalar=scalar, n_points=n, dx_m=dx,
@@ -339,8 +338,7 @@ def build_model(config: Scenario, device: str, timings: dict | None = None) -> M
         x0=wp.array(x0_np, dtype=vec3_of(scalar), device=device), x0_host=points,
         explicit_partner=partner, stencil=stencil, slot_stride=slot_stride, point_stride=point_stride,
         bond_count=count, max_bonds=max_bonds, n_bonds=n_bonds,
-        c0=micromodulus_scale(config), inv_delta2=1.0 / delta**2,
-        parabolic=body.micromodulus == "parabolic", plastic=mat.plastic, damage=mat.damage,
+        c0=c0, inv_delta2=inv_delta2, parabolic=parabolic, plastic=mat.plastic, damage=mat.damage,
         breaks_in_compression=breaks_in_compression, s0=s0, sc=sc, s_yield=mat.yield_stretch,
         broken_bonds_push=mat.damage and mat.broken_bond_compression == "capped",
         s_cap=min(mat.yield_stretch, -sc if breaks_in_compression else math.inf, 1e30),

@@ -82,12 +82,12 @@ def _axis_classes(n: int, reach: int) -> tuple[np.ndarray, np.ndarray, np.ndarra
 
 
 def build_stencil(shape, origin_m, dx_m: float, horizon_ratio: float, tolerance: float, scalar, device,
-                  stiffness=None) -> Stencil:
+                  stiffness) -> Stencil:
     """The stencil of a cell-centred box lattice (warp_pd.geometry.lattice_points) whose bonds
     join points within horizon_ratio (1 + tolerance) spacings: the bulk family
     (warp_pd.surface.bulk_offsets) less the offsets no point of so thin a box can have.
-    `stiffness(r0)`: the bond stiffness c V [N/m^3] at reference lengths r0 [m] (float64 arrays);
-    None leaves it 0 in the table."""
+    `stiffness(r0)`: the bond stiffness c V [N/m^3] at reference lengths r0 [m] (float64 arrays),
+    as warp_pd.model.bond_stiffness gives it."""
     order = lattice_axes_order(shape)
     dims = tuple(int(shape[a]) for a in order)
     d = np.rint(bulk_offsets(horizon_ratio, tolerance)).astype(np.int64).reshape(-1, 3)
@@ -137,7 +137,7 @@ def build_stencil(shape, origin_m, dx_m: float, horizon_ratio: float, tolerance:
     vectors = lattice_bond_vectors(steps, dx_m)
     references = np.zeros((2 * S, 4))
     references[0::2] = vectors
-    references[1::2, 0] = stiffness(vectors[:, 3]) if stiffness is not None else 0.0
+    references[1::2, 0] = stiffness(vectors[:, 3])
 
     def arr(a, dtype):
         return wp.array(a, dtype=dtype, device=device)
