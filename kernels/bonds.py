@@ -47,6 +47,10 @@ UNROLL = 2
 # 80 was the fastest of 64-96 (1e7: 84.5 -> 88.5 G explicit, 87.9 -> 104.6 stencil; the ice case
 # 0.0501 -> 0.0418 ms a step). Fewer registers spill: docs/performance.md.
 CUDA_REGISTERS = {wp.float32: 64, wp.float64: 80}
+# Threads a block of the kernel on CUDA. A multi-wave float32 grid runs at 56 registers in
+# blocks of 128: 9 blocks (36 warps) fit a multiprocessor's 64 Ki registers, where blocks of
+# 256 at 56 or 64 fit 4 (32 warps); docs/performance.md has the timings.
+CUDA_BLOCK = {wp.float32: (56, 128)}
 # Where the whole grid is resident at once, the cap buys no occupancy: a float32 grid that fits
 # one wave at 80 registers (3 blocks of 256 threads in a multiprocessor's 64 Ki registers) takes
 # 80, for more loads in flight (H100, the base case: 1.565-1.577 -> 1.518-1.520 s; at 64 a
@@ -401,18 +405,20 @@ def divides_once(model: ModelArrays) -> bool:
     return wp.get_device(model.device).is_cuda
 
 
-def one_wave(threads: int, registers: int, device) -> bool:
-    """Whether a CUDA launch of `threads` threads at `registers` a thread is resident at once."""
+def one_wave(threads: int, registers: int, device, block: int = BLOCK_THREADS) -> bool:
+    """Whether a CUDA launch of `threads` threads at `registers` a thread, in blocks of `block`,
+    is resident at once."""
     d = wp.get_device(device)
-    return d.is_cuda and -(-threads // BLOCK_THREADS) <= d.sm_count * (REGISTERS_PER_SM // (registers * BLOCK_THREADS))
+    return d.is_cuda and -(-threads // block) <= d.sm_count * (REGISTERS_PER_SM // (registers * block))
 
 
-def bond_registers(scalar, threads: int, device) -> int:
-    """The bond kernel's register cap on CUDA for a launch of `threads` threads: CUDA_REGISTERS,
-    or ONE_WAVE_REGISTERS where a float32 grid fits the device in one wave with them."""
+def bond_launch_shape(scalar, threads: int, device) -> tuple[int, int]:
+    """The bond kernel's register cap and block size on CUDA for a launch of `threads` threads:
+    ONE_WAVE_REGISTERS in blocks of 256 where a float32 grid fits the device in one wave with
+    them; else CUDA_BLOCK's shape for the precision, or CUDA_REGISTERS in blocks of 256."""
     if scalar == wp.float32 and one_wave(threads, ONE_WAVE_REGISTERS, device):
-        return ONE_WAVE_REGISTERS
-    return CUDA_REGISTERS[scalar]
+        return ONE_WAVE_REGISTERS, BLOCK_THREADS
+    return CUDA_BLOCK.get(scalar, (CUDA_REGISTERS[scalar], BLOCK_THREADS))
 
 
 def takes_tail(plan: LaunchPlan) -> bool:
@@ -449,7 +455,7 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
         structures, (dt_s, every), leading = structures_of(m, state), update, LEAD_THREADS if beside else 0
     bounds = plan.partition_bounds
     largest_launch = leading + max(hi - lo for lo, hi in zip(bounds[:-1], bounds[1:])) * plan.lanes
-    registers = bond_registers(m.scalar, largest_launch, m.device)
+    registers, block = bond_launch_shape(m.scalar, largest_launch, m.device)
     kernel = bond_force_kernel(m.scalar, m.parabolic, m.plastic, m.damage, m.breaks_in_compression,
                                m.unbreakable is not None, capped=m.broken_bonds_push,
                                corrected=m.bond_factor is not None, stencil=m.stencil is not None,
@@ -458,7 +464,7 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
                                max_registers=registers,
                                beside=update is not None and beside,
                                lanes=plan.lanes, one_division=divides_once(m),
-                               loads_ahead=one_wave(largest_launch, registers, m.device))
+                               loads_ahead=one_wave(largest_launch, registers, m.device, block))
     inputs = [m.x0, state.u, m.partner_input, m.bond_count, *m.layout_inputs, m.reference_input, state.bond_alive,
               state.plastic_stretch, m.unbreakable, m.bond_factor, m.c0, m.inv_delta2, m.volume_m3,
               1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield, m.s_cap]
@@ -468,6 +474,6 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
         lo, hi = bounds[part], bounds[part + 1]
         threads = (hi - lo) * plan.lanes
         launch(kernel, leading + threads, inputs + [lo, hi - lo, part],
-               outputs + [structures, float(dt_s), int(every), threads], m.device, state)
+               outputs + [structures, float(dt_s), int(every), threads], m.device, state, block)
 
     launch_together(plan.pool, launch_range, range(len(bounds) - 1))

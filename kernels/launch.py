@@ -93,10 +93,11 @@ class RecordedLaunches:
         entry[0].launch()
 
 
-def launch(kernel, dim: int, inputs: list, outputs: list, device: str, state) -> None:
-    """wp.launch, but on the CPU replayed from a recording kept with `state` (the step's
-    arguments are the same every step). On CUDA, blocks of steps are CUDA graphs already."""
+def launch(kernel, dim: int, inputs: list, outputs: list, device: str, state, block: int = 256) -> None:
+    """wp.launch (on CUDA in blocks of `block` threads), but on the CPU replayed from a recording
+    kept with `state` (the step's arguments are the same every step). On CUDA, blocks of steps
+    are CUDA graphs already."""
     if device != "cpu":
-        wp.launch(kernel, dim=dim, inputs=inputs, outputs=outputs, device=device)
+        wp.launch(kernel, dim=dim, inputs=inputs, outputs=outputs, device=device, block_dim=block)
         return
     state.recorded_launches.launch(kernel, dim, inputs, outputs, device)

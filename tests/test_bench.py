@@ -86,19 +86,23 @@ def test_automatic_bond_lanes(device):
 
 def test_one_wave_grids_take_more_registers(device):
     # A float32 bond launch that fits the device at once at 80 registers a thread (3 blocks of
-    # 256 in a multiprocessor) takes 80; one block more, or float64, or the CPU keeps the cap.
+    # 256 in a multiprocessor) takes 80 in blocks of 256; one block more takes the multi-wave
+    # shape, 56 registers in blocks of 128; float64 keeps its cap in blocks of 256.
     import warp as wp
 
-    from warp_pd.kernels.bonds import CUDA_REGISTERS, bond_registers
+    from warp_pd.kernels.bonds import CUDA_REGISTERS, bond_launch_shape, one_wave
 
     fits = 3 * 256 * wp.get_device(device).sm_count
-    for scalar in (wp.float32, wp.float64):
-        assert bond_registers(scalar, fits + 256, device) == CUDA_REGISTERS[scalar]
+    assert bond_launch_shape(wp.float32, fits + 256, device) == (56, 128)
+    assert bond_launch_shape(wp.float64, fits + 256, device) == (CUDA_REGISTERS[wp.float64], 256)
     if device.startswith("cuda"):
-        assert bond_registers(wp.float32, fits, device) == 80
-        assert bond_registers(wp.float32, 24_300 * 4 + 32, device) == 80  # the ice case, 4 lanes
-    assert bond_registers(wp.float64, 100, device) == CUDA_REGISTERS[wp.float64]
-    assert bond_registers(wp.float32, 100, device) == (80 if device.startswith("cuda") else 64)
+        assert bond_launch_shape(wp.float32, fits, device) == (80, 256)
+        assert bond_launch_shape(wp.float32, 24_300 * 4 + 32, device) == (80, 256)  # the ice case, 4 lanes
+        # 9 blocks of 128 at 56 registers a multiprocessor (9 * 128 * 56 <= 65536 < 10 * 128 * 56)
+        resident = 9 * 128 * wp.get_device(device).sm_count
+        assert one_wave(resident, 56, device, 128) and not one_wave(resident + 1, 56, device, 128)
+    assert bond_launch_shape(wp.float64, 100, device) == (CUDA_REGISTERS[wp.float64], 256)
+    assert bond_launch_shape(wp.float32, 100, device) == ((80, 256) if device.startswith("cuda") else (56, 128))
 
 
 def test_a_lammps_that_does_not_load_is_skipped_with_a_warning(monkeypatch):

@@ -103,13 +103,14 @@ def waiting_functions(device) -> set[int]:
     d = wp.get_device(device)
     functions = set()
     for kernel in waiting_kernels():
-        module_exec = kernel.module.execs.get((d.context, kernel.module.options["block_dim"]))
-        if module_exec is None or (module_exec.compile_arch or 0) < WAITING_ARCH:
-            continue
-        try:
-            functions.add(int(module_exec.get_kernel_hooks(kernel).forward))
-        except (RuntimeError, KeyError, TypeError):
-            continue
+        # Warp keeps one module exec per (context, block size) a kernel was launched with
+        for (context, _), module_exec in list(kernel.module.execs.items()):
+            if context != d.context or (module_exec.compile_arch or 0) < WAITING_ARCH:
+                continue
+            try:
+                functions.add(int(module_exec.get_kernel_hooks(kernel).forward))
+            except (RuntimeError, KeyError, TypeError):
+                continue
     return functions
 
 
