@@ -32,7 +32,7 @@ from .finish import last_to_finish
 from .fixed_point import damage_quanta
 from .grid_dependency import wait_for_prior_grids, waits_first
 from .launch import LaunchPlan, launch, launch_together
-from .rounded import rounded_funcs
+from .rounded import estimate_funcs, rounded_funcs
 from .stencil import cell_class, cell_shift, lattice_cell, position_func
 from .structure import LEAD_THREADS, NO_STRUCTURES, Structures, advance_func, structures_of
 from .types import BROKEN_BELOW, BROKEN_STRETCH, ModelArrays, StateArrays, held_elastic, vec3_of
@@ -99,6 +99,8 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     references = references and stencil
     vec3 = vec3_of(scalar)
     length, reciprocal, length_inverse = rounded_funcs(scalar, branchless=not fast_math)  # kernels/rounded.py
+    if references and one_division:  # the stencil's table on CUDA: r and the quotient from estimates
+        length_inverse, reciprocal = estimate_funcs(scalar)
     vec4 = wp.types.vector(4, scalar)
     advance_structures = advance_func(scalar, counts=not beside)
     cell_position = position_func(vec3)

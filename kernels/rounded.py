@@ -65,6 +65,45 @@ _RECIPROCAL = """
 """
 
 
+# The stencil's stretch takes r only in r0 (r + r0), where r's relative error is halved, and its
+# quotient only through s itself: the hardware estimates, within 2^-22.9 (rsqrt) and 1 ulp (rcp)
+# relative, without the refinements that make them exactly rounded.
+_LENGTH_INVERSE_ESTIMATE = """
+#if defined(__CUDA_ARCH__)
+    float x = __fmaf_rn(a[2], a[2], __fmaf_rn(a[0], a[0], __fmul_rn(a[1], a[1])));
+    float rs;
+    asm("rsqrt.approx.ftz.f32 %0, %1;" : "=f"(rs) : "f"(x));
+    return wp::vec2f(x >= __int_as_float(0x0d000000) ? __fmul_rn(x, rs) : 0.0f, rs);
+#else
+    float r = wp::length(a);
+    return wp::vec2f(r, 1.0f / r);
+#endif
+"""
+
+_RECIPROCAL_ESTIMATE = """
+#if defined(__CUDA_ARCH__)
+    float r;
+    asm("rcp.approx.ftz.f32 %0, %1;" : "=f"(r) : "f"(x));
+    return r;
+#else
+    return 1.0f / x;
+#endif
+"""
+
+
+@wp.func_native(_LENGTH_INVERSE_ESTIMATE)
+def length_inverse_estimate32(a: wp.vec3f) -> wp.vec2f:
+    """(about |a|, about 1 / |a|) on CUDA from the reciprocal square root's estimate rs: |a|^2 rs,
+    within 2^-22.9 relative (0 below 2^-101, as length32)."""
+    ...
+
+
+@wp.func_native(_RECIPROCAL_ESTIMATE)
+def reciprocal_estimate32(x: wp.float32) -> wp.float32:
+    """About 1 / x on CUDA: the hardware estimate, within 1 ulp (PTX rcp.approx)."""
+    ...
+
+
 @wp.func_native(_LENGTH)
 def length32(a: wp.vec3f) -> wp.float32: ...
 
@@ -104,3 +143,12 @@ def rounded_funcs(scalar, branchless: bool = True):
         return vec2(r, scalar(1.0) / r)
 
     return plain_length, plain_reciprocal, plain_length_inverse
+
+
+@functools.cache
+def estimate_funcs(scalar):
+    """(length_inverse, reciprocal) of a kernel in `scalar` from the hardware estimates (float32
+    on CUDA), else the exactly rounded ones."""
+    if scalar == wp.float32:
+        return length_inverse_estimate32, reciprocal_estimate32
+    return rounded_funcs(scalar, branchless=False)[2], plain_reciprocal
