@@ -80,6 +80,24 @@ def load_offset_record(a: wp.array(dtype=wp.vec4f), i: wp.int32) -> vec5f:
     ...
 
 
+_SLOT_ENTRY = _PART_1D + """
+const char* p = (const char*)a.data + oi;
+#if defined(__CUDA_ARCH__)
+const int2 v = *(const int2*)p;
+return wp::vec2i(v.x, v.y);
+#else
+return wp::vec2i(((const int*)p)[0], ((const int*)p)[1]);
+#endif
+"""
+
+
+@wp.func_native(_SLOT_ENTRY)
+def load_slot_entry(a: wp.array(dtype=wp.vec2i), i: wp.int32) -> wp.vec2i:
+    """a[i] for i >= 0, on CUDA in one 64-bit load. `a` must be contiguous (Warp's allocations put
+    its entries on the 8-byte boundaries the load needs)."""
+    ...
+
+
 _PTX = {wp.float32: ("f32", "f", "float"), wp.float64: ("f64", "d", "double"), wp.int32: ("s32", "r", "int")}
 
 

@@ -26,7 +26,7 @@ import functools
 
 import warp as wp
 
-from .addressing import load_offset_record, point_load, point_slot_funcs, slot_load, slot_store
+from .addressing import load_offset_record, load_slot_entry, point_load, point_slot_funcs, slot_load, slot_store
 from .cpu_bonds import eval_packet_forces, eval_pair_forces
 from .finish import last_to_finish
 from .fixed_point import damage_quanta
@@ -128,16 +128,17 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
 
     @wp.func
     def next_slot(b: wp.int32, i: wp.int32, partner: wp.array2d(dtype=wp.int32), partner_at: wp.uint64,
-                  offsets: wp.array(dtype=wp.vec4i), class_rows: wp.array(dtype=wp.int16), row: wp.int32):
+                  class_slots: wp.array(dtype=wp.vec2i), row: wp.int32):
         """(offset number, partner) of point i's slot b, as a batch ahead needs them: the stored
         partner (explicit; number 0; partner_at = partner_slots_of(partner, i)), or both from the
-        stencil's tables (`references`); (0, 0) where the slot's offset is looked up as its
+        stencil's class row (`references`); (0, 0) where the slot's offset is looked up as its
         positions are (the stencil without the table)."""
         if wp.static(references):
-            # from the class row for every point: an interior point's row is 0, 1, ..., so one load
-            # spares the predicated lookup that `offset_number` issues for every slot
-            number = wp.int32(_load_row(class_rows, row + b))
-            return number, i + load_offset(offsets, number)[3]
+            # from the class row for every point, the number with its index offset in one load:
+            # an interior point's row is 0, 1, ..., so this spares the predicated lookup that
+            # `offset_number` issues for every slot, and the offset's own load
+            entry = load_slot_entry(class_slots, row + b)
+            return entry[0], i + entry[1]
         if wp.static(not stencil):
             return 0, load_partner_at(partner, partner_at, b)
         return 0, 0
@@ -156,6 +157,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         class_step: wp.array(dtype=wp.int32),
         coords: wp.array(dtype=vec3),
         reference: wp.array(dtype=vec4),
+        class_slots: wp.array(dtype=wp.vec2i),
         alive: wp.array2d(dtype=wp.uint8),
         plastic_stretch: wp.array2d(dtype=scalar),
         unbreakable: wp.array(dtype=wp.uint8),
@@ -227,8 +229,8 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
         next_numbers = ints()
         if count > 0:
             for q in range(unroll):
-                number, j = next_slot(wp.min(lane + q * lanes, count - 1), i, partner, partner_at, offsets,
-                                      class_rows, row)
+                number, j = next_slot(wp.min(lane + q * lanes, count - 1), i, partner, partner_at,
+                                      class_slots, row)
                 next_numbers[q] = number
                 next_partners[q] = j
         if wp.static(loads_ahead):
@@ -280,8 +282,8 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                     x_j[q] = load_vec3(x0, partners[q])
                 u_j[q] = load_vec3(u, partners[q])
             for q in range(unroll):
-                number, j = next_slot(wp.min(k + (unroll + q) * lanes, count - 1), i, partner, partner_at, offsets,
-                                      class_rows, row)
+                number, j = next_slot(wp.min(k + (unroll + q) * lanes, count - 1), i, partner, partner_at,
+                                      class_slots, row)
                 next_numbers[q] = number
                 next_partners[q] = j
             for q in range(unroll):
@@ -467,8 +469,8 @@ def eval_bond_forces(model: ModelArrays, state: StateArrays, plan: LaunchPlan,
                                beside=update is not None and beside,
                                lanes=plan.lanes, one_division=divides_once(m),
                                loads_ahead=one_wave(largest_launch, registers, m.device, block))
-    inputs = [m.x0, state.u, m.partner_input, m.bond_count, *m.layout_inputs, m.reference_input, state.bond_alive,
-              state.plastic_stretch, m.unbreakable, m.bond_factor, m.c0, m.inv_delta2, m.volume_m3,
+    inputs = [m.x0, state.u, m.partner_input, m.bond_count, *m.layout_inputs, m.reference_input, m.class_slot_input,
+              state.bond_alive, state.plastic_stretch, m.unbreakable, m.bond_factor, m.c0, m.inv_delta2, m.volume_m3,
               1.0 / m.density_kg_m3, m.s0, m.sc, m.s_yield, m.s_cap]
     outputs = [state.acc, state.broken_count, state.broken_total, state.damage_sum]
 

@@ -138,13 +138,27 @@ def test_explicit_partners_made_from_the_stencil_match_the_search(device):
 
 
 def test_stencil_tables_are_small():
-    # A 90 x 90 x 3 sheet with a 3 dx horizon: the tables are kilobytes, shared by all points.
+    # A 90 x 90 x 3 sheet with a 3 dx horizon: the tables are shared by all points, a few hundred
+    # kilobytes (147 classes x 120 slots x 12 B of class rows, the most), against the 11.7 MB of
+    # one float32 per slot the sheet's 24,300 points hold (its plastic stretches alone).
     st = build_stencil((90, 90, 3), (0.0, 0.0, 0.0), 0.1, 3.0, BOND_TOLERANCE, wp.float32, "cpu",
                        stiffness=bond_stiffness(1.0, 1.0, 1.0, parabolic=False))
-    tables = st.inputs + st.pair_inputs + [st.references]
+    tables = st.inputs + st.pair_inputs + [st.references, st.class_slots]
     table_bytes = sum(a.capacity for a in tables if isinstance(a, wp.array))
     assert st.size == 120  # |d| <= 3 without d = (0, 0, +-3), which no 3-layer sheet holds
-    assert table_bytes < 100_000
+    assert table_bytes < 0.02 * 90 * 90 * 3 * 120 * 4
+
+
+def test_class_slots_hold_the_class_rows_numbers_and_their_index_offsets():
+    # (number, lin) of slot k of class c: number = class_rows[c, k], lin = offsets[number][3]
+    # (i + lin is the partner), and (-1, 0) past the class's count.
+    st = build_stencil((9, 7, 5), (0.0, 0.0, 0.0), 0.1, 3.0, BOND_TOLERANCE, wp.float32, "cpu",
+                       stiffness=bond_stiffness(1.0, 1.0, 1.0, parabolic=False))
+    slots = st.class_slots.numpy().reshape(st.class_rows_host.shape + (2,))
+    rows = st.class_rows_host
+    assert np.array_equal(slots[..., 0], rows)
+    assert np.array_equal(slots[..., 1], np.where(rows >= 0, st.offsets_host[np.maximum(rows, 0), 3], 0))
+    assert np.array_equal((rows >= 0).sum(axis=1), st.class_count_host)
 
 
 def test_auto_takes_the_stencil_where_only_it_fits(monkeypatch):

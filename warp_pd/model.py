@@ -162,6 +162,12 @@ class Model:
         return self.stencil.references if self.stencil is not None else self.placeholders()[10]
 
     @property
+    def class_slot_input(self) -> wp.array:
+        """The stencil's (offset number, index offset) per class slot (CUDA's directed kernel with
+        the table; warp_pd/stencil.py); a placeholder in the explicit layout."""
+        return self.stencil.class_slots if self.stencil is not None else self.placeholders()[11]
+
+    @property
     def pair_layout_inputs(self) -> list:
         """The stencil's further tables for the pair kernel; placeholders in the explicit layout."""
         return self.stencil.pair_inputs if self.stencil is not None else self.placeholders()[7:10]
@@ -176,7 +182,7 @@ class Model:
 
             self._unread = [wp.zeros((1, 1), dtype=wp.int32, device=d), wp.vec3i(1, 1, 1), 0, one(wp.vec4i), one(wp.int16), one(wp.int32),
                             one(self.vec3), one(wp.int32), one(wp.int16), one(wp.int32),
-                            one(wp.types.vector(4, self.scalar))]
+                            one(wp.types.vector(4, self.scalar)), one(wp.vec2i)]
         return self._unread
 
     @property

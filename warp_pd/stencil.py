@@ -46,6 +46,9 @@ class Stencil:
     point_class_host: np.ndarray  # (n,) int32
     offsets: wp.array  # vec4i per stencil offset
     class_rows: wp.array  # int16, classes * S
+    # vec2i, classes * S: (stencil number, its lin) of compacted slot k, one 64-bit load on CUDA;
+    # (-1, 0) past the count
+    class_slots: wp.array
     class_step: wp.array  # int32 per axis coordinate (n0 + n1 + n2): its class times the axis's class stride
     class_first_upper: wp.array  # int32 per class: its first slot with lin > 0 (a partner of higher index)
     slot_of: wp.array  # int16, classes * S: compacted slot of stencil number s in the class, -1 if absent
@@ -139,13 +142,18 @@ def build_stencil(shape, origin_m, dx_m: float, horizon_ratio: float, tolerance:
     references[0::2] = vectors
     references[1::2, 0] = stiffness(vectors[:, 3])
 
+    slots = np.zeros((classes, S, 2), dtype=np.int32)
+    slots[..., 0] = rows
+    slots[..., 1] = np.where(rows >= 0, lin[np.maximum(rows, 0)], 0)
+
     def arr(a, dtype):
         return wp.array(a, dtype=dtype, device=device)
 
     return Stencil(
         dims=dims, offsets_host=offsets, class_rows_host=rows, class_count_host=class_count,
         point_class_host=point_class.astype(np.int32),
-        offsets=arr(offsets, wp.vec4i), class_rows=arr(rows.ravel(), wp.int16), class_step=arr(step, wp.int32),
+        offsets=arr(offsets, wp.vec4i), class_rows=arr(rows.ravel(), wp.int16),
+        class_slots=arr(slots.reshape(-1, 2), wp.vec2i), class_step=arr(step, wp.int32),
         class_first_upper=arr(first_upper, wp.int32), slot_of=arr(slot_of.ravel(), wp.int16),
         opposite=arr(opposite, wp.int32), coords=arr(coords.astype(np_scalar), vec3_of(scalar)),
         references=arr(references.astype(np_scalar), wp.types.vector(4, scalar)))
