@@ -325,6 +325,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                 # first slot's gathers behind that slot's plastic-stretch load, a round trip more a batch
                 # (H100: the ice case 0.0181 -> 0.0170 ms a step, the explicit 1e7 block 183 -> 200 G).
                 go = wp.where(moving or not rest_is_quiet, live[q], 0)
+                broke = False
                 if go != 0:
                     if wp.static(one_division and references):
                         # denominator > 0, even at r = 0, where s = -r0^2 / r0^2 = -1 to round-off
@@ -335,7 +336,6 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                         inv_r = denominator * w
                     else:
                         s = numerator / denominator
-                    broke = False
                     elastic = s
                     if pushes_only[q] != 0:
                         # Broken: no pull; a push of at most the intact bond's largest, c s_cap.
@@ -348,21 +348,25 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                             if wp.static(protected_points):
                                 if unbreakable[i] != wp.uint8(0) or unbreakable[j] != wp.uint8(0):
                                     broke = False
-                            if broke:
-                                if wp.static(in_stretch):
-                                    store_stretch_at(plastic_stretch, sp_at, b, scalar(BROKEN_STRETCH))
-                                else:
-                                    store_flag(alive, b, i, wp.uint8(0))
-                                newly += 1
                         if wp.static(plastic):
-                            if not broke:
-                                sp = sp_old[q]
-                                # Ice yields only in compression: s_p follows s so that s - s_p = -s_Y.
-                                if s - sp < -s_yield:
-                                    if not held_elastic(unbreakable, i, j, wp.static(protected_points)):
-                                        sp = s + s_yield
-                                        store_stretch_at(plastic_stretch, sp_at, b, sp)
-                                elastic = s - sp
+                            sp = sp_old[q]
+                            # Ice yields only in compression: s_p follows s so that s - s_p = -s_Y
+                            # (sp - s > s_Y is s - sp < -s_Y to the bit: a - b = -(b - a)).
+                            yielded = wp.where(sp - s > s_yield, s + s_yield, sp)
+                            if wp.static(protected_points):
+                                if yielded != sp and held_elastic(unbreakable, i, j, True):
+                                    yielded = sp
+                            elastic = s - yielded  # a broken bond's is not used
+                            # one store a bond at most, where its plastic stretch or mark changes
+                            # (a yield to the same value would store the same bits)
+                            marked = yielded
+                            if wp.static(in_stretch):
+                                marked = wp.where(broke, scalar(BROKEN_STRETCH), yielded)
+                            if marked != sp:
+                                store_stretch_at(plastic_stretch, sp_at, b, marked)
+                        if wp.static(damage and not in_stretch):
+                            if broke:
+                                store_flag(alive, b, i, wp.uint8(0))
                     c = c0
                     if wp.static(references):
                         c = stiffness[q]  # c(|xi|) V, the volume in it
@@ -374,12 +378,15 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                     if wp.static(not references):
                         pull = pull * volume
                     # selected, not branched to (H100: 1.3-2.6% on the large blocks): a broken bond
-                    # adds nothing, nor does pull = 0 (+-0 would not change f's bits), rare here
-                    adds = (not broke) and r > scalar(0.0) and pull != scalar(0.0)
+                    # adds nothing. pull = 0 adds +-0, which leaves f's bits (f is never -0: it
+                    # starts at +0, and a rounded sum is -0 only of two -0 terms)
+                    adds = (not broke) and r > scalar(0.0)
                     if wp.static(one_division):
                         f = wp.where(adds, f + (pull * inv_r) * y, f)
                     else:
                         f = wp.where(adds, f + (pull / r) * y, f)
+                if broke:
+                    newly += 1
             k += unroll * lanes
         acc[lane * (acc.shape[0] / lanes) + i] = f * inv_density
         if wp.static(damage):
