@@ -55,28 +55,28 @@ def point_load(dtype):
     return load
 
 
-vec5f = wp.types.vector(5, wp.float32)
+vec6f = wp.types.vector(6, wp.float32)
 _OFFSET_RECORD = _WIDE + """
 unsigned long long oi;
 WPD_WIDE(i, 2 * sizeof(wp::vec4f), oi);
 const char* p = (const char*)a.data + oi;
-wp::vec_t<5, float> r;
+wp::vec_t<6, float> r;
 #if defined(__CUDA_ARCH__)
 const float4 v = *(const float4*)p;
-r[0] = v.x; r[1] = v.y; r[2] = v.z; r[3] = v.w;
+const float2 w = *(const float2*)(p + sizeof(wp::vec4f));
+r[0] = v.x; r[1] = v.y; r[2] = v.z; r[3] = v.w; r[4] = w.x; r[5] = w.y;
 #else
-for (int k = 0; k < 4; ++k) r[k] = ((const float*)p)[k];
+for (int k = 0; k < 6; ++k) r[k] = ((const float*)p)[k];
 #endif
-r[4] = *(const float*)(p + sizeof(wp::vec4f));
 return r;
 """
 
 
 @wp.func_native(_OFFSET_RECORD)
-def load_offset_record(a: wp.array(dtype=wp.vec4f), i: wp.int32) -> vec5f:
-    """(a[2i][0..3], a[2i + 1][0]) for i >= 0: on CUDA one 128-bit load and one 32-bit load from
-    the same address register. `a` must be contiguous (a whole array of Warp's, whose allocations
-    also put its entries on the 16-byte boundaries the 128-bit load needs)."""
+def load_offset_record(a: wp.array(dtype=wp.vec4f), i: wp.int32) -> vec6f:
+    """(a[2i][0..3], a[2i + 1][0..1]) for i >= 0: on CUDA one 128-bit load and one 64-bit load
+    from the same address register. `a` must be contiguous (a whole array of Warp's, whose
+    allocations also put its entries on the 16-byte boundaries the 128-bit load needs)."""
     ...
 
 

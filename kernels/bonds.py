@@ -32,7 +32,7 @@ from .finish import last_to_finish
 from .fixed_point import damage_quanta
 from .grid_dependency import wait_for_prior_grids, waits_first
 from .launch import LaunchPlan, launch, launch_together
-from .rounded import estimate_funcs, rounded_funcs
+from .rounded import root_funcs, rounded_funcs
 from .stencil import cell_class, cell_shift, lattice_cell, position_func
 from .structure import LEAD_THREADS, NO_STRUCTURES, Structures, advance_func, structures_of
 from .types import BROKEN_BELOW, BROKEN_STRETCH, ModelArrays, StateArrays, held_elastic, vec3_of
@@ -99,8 +99,8 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     references = references and stencil
     vec3 = vec3_of(scalar)
     length, reciprocal, length_inverse = rounded_funcs(scalar, branchless=not fast_math)  # kernels/rounded.py
-    if references and one_division:  # the stencil's table on CUDA: r and the quotient from estimates
-        length_inverse, reciprocal = estimate_funcs(scalar)
+    # the stencil's table: r from its square, with `one_division` from the hardware's estimates
+    root_inverse, table_reciprocal = root_funcs(scalar, estimates=one_division and not fast_math)
     vec4 = wp.types.vector(4, scalar)
     advance_structures = advance_func(scalar, counts=not beside)
     cell_position = position_func(vec3)
@@ -119,12 +119,14 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
 
     @wp.func
     def offset_record(reference: wp.array(dtype=vec4), number: wp.int32):
-        """(xi [m], |xi| [m], c(|xi|) V [N/m^3]) of stencil offset `number` (warp_pd/stencil.py)."""
+        """(xi [m], |xi| [m], c(|xi|) V [N/m^3], |xi|^2 [m^2]) of stencil offset `number`
+        (warp_pd/stencil.py)."""
         if wp.static(scalar == wp.float32):
-            r = load_offset_record(reference, number)  # one 128-bit load and one more on CUDA
-            return vec3(r[0], r[1], r[2]), r[3], r[4]
+            r = load_offset_record(reference, number)  # one 128-bit load and one 64-bit on CUDA
+            return vec3(r[0], r[1], r[2]), r[3], r[4], r[5]
         ref = load_vec4(reference, 2 * number)
-        return vec3(ref[0], ref[1], ref[2]), ref[3], load_vec4(reference, 2 * number + 1)[0]
+        more = load_vec4(reference, 2 * number + 1)
+        return vec3(ref[0], ref[1], ref[2]), ref[3], more[0], more[1]
 
     @wp.func
     def next_slot(b: wp.int32, i: wp.int32, partner: wp.array2d(dtype=wp.int32), partner_at: wp.uint64,
@@ -246,15 +248,17 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
             x_j = vectors()  # with `references`: xi itself
             r0_table = scalars()
             stiffness = scalars()  # with `references`: c(|xi|) V from the table
+            r0_squared = scalars()
             for q in range(unroll):
                 kq = k + q * lanes
                 b = wp.min(kq, count - 1)  # past the end: a valid slot, ignored
                 slots[q] = b
                 if wp.static(references):
-                    xi_table, r0_entry, stiffness_entry = offset_record(reference, next_numbers[q])
+                    xi_table, r0_entry, stiffness_entry, r0_squared_entry = offset_record(reference, next_numbers[q])
                     x_j[q] = xi_table
                     r0_table[q] = r0_entry
                     stiffness[q] = stiffness_entry
+                    r0_squared[q] = r0_squared_entry
                     partners[q] = next_partners[q]
                 elif wp.static(stencil):
                     offset = load_offset(offsets, offset_number(b, count, stencil_size, class_rows, row))
@@ -296,13 +300,15 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                     xi = x_j[q]
                     r0 = r0_table[q]
                     y = xi + eta
-                    r_and_inverse = length_inverse(y)
+                    # the table's r0 need not be |xi| as rounded here: (r^2 - r0^2) / (r0 (r + r0)),
+                    # r^2 - r0^2 = eta . (xi + y), is exactly 0 at rest (and has no cancellation);
+                    # r^2 = r0^2 + that, one add for |y|^2's three products, good to a few ulp
+                    # (r enters s only through r + r0, and the force's direction y / r)
+                    numerator = wp.dot(eta, xi + y)
+                    r_and_inverse = root_inverse(r0_squared[q] + numerator)
                     r = r_and_inverse[0]
                     inv_r = r_and_inverse[1]  # used where r > 0
-                    # the table's r0 need not be |xi| as rounded here: (r^2 - r0^2) / (r0 (r + r0)),
-                    # r^2 - r0^2 = eta . (xi + y), is exactly 0 at rest (and has no cancellation)
-                    numerator = wp.dot(eta, xi + y)
-                    denominator = r0 * (r + r0)
+                    denominator = r0 * r + r0_squared[q]  # r0 (r + r0)
                 else:
                     xi = x_j[q] - xi_i
                     r0 = length(xi)
@@ -329,7 +335,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                 if go != 0:
                     if wp.static(one_division and references):
                         # denominator > 0, even at r = 0, where s = -r0^2 / r0^2 = -1 to round-off
-                        s = numerator * reciprocal(denominator)
+                        s = numerator * table_reciprocal(denominator)
                     elif wp.static(one_division):
                         w = reciprocal(denominator * r)
                         s = wp.where(r > scalar(0.0), numerator * (r * w), scalar(-1.0))  # r = 0: s = -1

@@ -67,15 +67,15 @@ _RECIPROCAL = """
 
 # The stencil's stretch takes r only in r0 (r + r0), where r's relative error is halved, and its
 # quotient only through s itself: the hardware estimates, within 2^-22.9 (rsqrt) and 1 ulp (rcp)
-# relative, without the refinements that make them exactly rounded.
-_LENGTH_INVERSE_ESTIMATE = """
+# relative, without the refinements that make them exactly rounded. r comes from its square,
+# which the stencil has without the vector's own: r^2 = r0^2 + (r^2 - r0^2).
+_ROOT_INVERSE_ESTIMATE = """
 #if defined(__CUDA_ARCH__)
-    float x = __fmaf_rn(a[2], a[2], __fmaf_rn(a[0], a[0], __fmul_rn(a[1], a[1])));
     float rs;
     asm("rsqrt.approx.ftz.f32 %0, %1;" : "=f"(rs) : "f"(x));
     return wp::vec2f(x >= __int_as_float(0x0d000000) ? __fmul_rn(x, rs) : 0.0f, rs);
 #else
-    float r = wp::length(a);
+    float r = x > 0.0f ? wp::sqrt(x) : 0.0f;
     return wp::vec2f(r, 1.0f / r);
 #endif
 """
@@ -91,10 +91,11 @@ _RECIPROCAL_ESTIMATE = """
 """
 
 
-@wp.func_native(_LENGTH_INVERSE_ESTIMATE)
-def length_inverse_estimate32(a: wp.vec3f) -> wp.vec2f:
-    """(about |a|, about 1 / |a|) on CUDA from the reciprocal square root's estimate rs: |a|^2 rs,
-    within 2^-22.9 relative (0 below 2^-101, as length32)."""
+@wp.func_native(_ROOT_INVERSE_ESTIMATE)
+def root_inverse_estimate32(x: wp.float32) -> wp.vec2f:
+    """(about sqrt(x), about 1 / sqrt(x)) on CUDA from the reciprocal square root's estimate rs:
+    x rs, within 2^-22.9 relative; 0 below 2^-101 and for x < 0 (a square that round-off took
+    below 0), as length32."""
     ...
 
 
@@ -146,9 +147,17 @@ def rounded_funcs(scalar, branchless: bool = True):
 
 
 @functools.cache
-def estimate_funcs(scalar):
-    """(length_inverse, reciprocal) of a kernel in `scalar` from the hardware estimates (float32
-    on CUDA), else the exactly rounded ones."""
-    if scalar == wp.float32:
-        return length_inverse_estimate32, reciprocal_estimate32
-    return rounded_funcs(scalar, branchless=False)[2], plain_reciprocal
+def root_funcs(scalar, estimates: bool):
+    """(root_inverse, reciprocal) of a kernel in `scalar`: root_inverse(x) = (sqrt(x), 1 /
+    sqrt(x)), 0 and inf for x <= 0, and 1 / x; with `estimates` in float32 the hardware's (on
+    CUDA), else Warp's own, exactly rounded."""
+    if scalar == wp.float32 and estimates:
+        return root_inverse_estimate32, reciprocal_estimate32
+    vec2 = wp.types.vector(2, scalar)
+
+    @wp.func
+    def plain_root_inverse(x: scalar):
+        r = wp.sqrt(wp.max(x, scalar(0.0)))
+        return vec2(r, scalar(1.0) / r)
+
+    return plain_root_inverse, plain_reciprocal

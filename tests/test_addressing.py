@@ -6,7 +6,7 @@ import warp as wp
 
 import pytest
 
-from warp_pd.kernels.addressing import load_offset_record, point_load, point_slot_funcs, slot_load, slot_store, vec5f
+from warp_pd.kernels.addressing import load_offset_record, point_load, point_slot_funcs, slot_load, slot_store, vec6f
 from warp_pd.kernels.slots import bond_major, new_slot_array, storage_order
 
 load_f32, store_f32 = slot_load(wp.float32), slot_store(wp.float32)
@@ -106,18 +106,18 @@ def test_a_points_slots_from_its_first_slots_address(device, precision):
 
 
 @wp.kernel
-def read_records(a: wp.array(dtype=wp.vec4f), out: wp.array(dtype=vec5f)):
+def read_records(a: wp.array(dtype=wp.vec4f), out: wp.array(dtype=vec6f)):
     i = wp.tid()
     out[i] = load_offset_record(a, i)
 
 
 def test_an_offsets_record_is_its_two_entries(device):
-    """Record i: entry 2i whole and the first word of entry 2i + 1 (the stencil's table)."""
+    """Record i: entry 2i whole and the first two words of entry 2i + 1 (the stencil's table)."""
     values = np.random.default_rng(5).standard_normal((2 * 37, 4)).astype(np.float32)
     a = wp.array(values, dtype=wp.vec4f, device=device)
-    out = wp.zeros(37, dtype=vec5f, device=device)
+    out = wp.zeros(37, dtype=vec6f, device=device)
     wp.launch(read_records, dim=37, inputs=[a, out], device=device)
-    assert np.array_equal(out.numpy(), np.column_stack([values[0::2], values[1::2, 0]]))
+    assert np.array_equal(out.numpy(), np.column_stack([values[0::2], values[1::2, :2]]))
 
 
 slots_of32, load_at32, store_at32 = point_slot_funcs(wp.float32)

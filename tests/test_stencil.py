@@ -278,4 +278,6 @@ def test_the_tables_bond_stiffness_is_the_micromodulus_times_the_volume(profile)
     assert np.allclose(table[1::2, 0], expected, rtol=2.0**-23, atol=2.0**-24 * peak)
     assert (expected > 0.5 * peak).sum() > len(expected) // 4  # not all at the horizon's edge
     assert np.allclose(table[0::2, 3], r0, rtol=2.0**-24, atol=0)  # next to its |xi|
-    assert not table[1::2, 1:].any()
+    # then |xi|^2, rounded once: within half an ulp of (|d| dx)^2
+    assert np.allclose(table[1::2, 1], r0**2, rtol=2.0**-24, atol=0)
+    assert not table[1::2, 2:].any()

@@ -54,8 +54,9 @@ class Stencil:
     slot_of: wp.array  # int16, classes * S: compacted slot of stencil number s in the class, -1 if absent
     opposite: wp.array  # int32 per stencil number: that of -d
     coords: wp.array  # vec3 per axis coordinate (n0 + n1 + n2): x0's component along that axis [m]
-    # vec4, two per stencil number k: [2k] its reference vector d dx [m] and length [m], [2k + 1][0]
-    # its bond stiffness c(|d dx|) V [N/m^3] (16-byte entries, for one 128-bit load on CUDA)
+    # vec4, two per stencil number k: [2k] its reference vector d dx [m] and length [m], [2k + 1]
+    # its bond stiffness c(|d dx|) V [N/m^3] and squared length [m^2], then 0, 0 (16-byte entries,
+    # for one 128-bit load on CUDA)
     references: wp.array
 
     @property
@@ -141,6 +142,7 @@ def build_stencil(shape, origin_m, dx_m: float, horizon_ratio: float, tolerance:
     references = np.zeros((2 * S, 4))
     references[0::2] = vectors
     references[1::2, 0] = stiffness(vectors[:, 3])
+    references[1::2, 1] = vectors[:, 3] ** 2
 
     slots = np.zeros((classes, S, 2), dtype=np.int32)
     slots[..., 0] = rows
