@@ -98,7 +98,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     230.3 -> 228.9 G bond updates/s)."""
     references = references and stencil
     vec3 = vec3_of(scalar)
-    length, reciprocal, length_inverse = rounded_funcs(scalar, branchless=not fast_math)  # kernels/rounded.py
+    length, reciprocal = rounded_funcs(scalar, branchless=not fast_math)  # kernels/rounded.py
     # the stencil's table: r from its square, with `one_division` from the hardware's estimates
     root_inverse, table_reciprocal = root_funcs(scalar, estimates=one_division and not fast_math)
     vec4 = wp.types.vector(4, scalar)

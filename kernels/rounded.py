@@ -9,6 +9,10 @@ check: a bond's squared length and the reciprocal it takes are always inside the
 length32 is 0 for a squared length below 2^-101 (a length under 6e-16 m); reciprocal32 is not
 finite for 0, for |x| >= 2^126 and for denormals, where 1/x would be inf, tiny or huge, and the
 caller must not use it there. On the CPU both are Warp's own length and division.
+
+Beside them, `root_funcs` gives a square root with its inverse and a reciprocal from the
+hardware's estimates alone (PTX rsqrt.approx and rcp.approx), for the stencil's stretch, whose
+few ulp more docs/accuracy.md measures.
 """
 
 import functools
@@ -38,18 +42,6 @@ _LENGTH = f"""
     return {_GUARDED};
 #else
     return wp::length(a);
-#endif
-"""
-
-# The same length, with the square root's reciprocal estimate beside it: 1/r within 2^-22.9
-# relative (PTX rsqrt.approx), for a force's direction y / r without a division.
-_LENGTH_INVERSE = f"""
-#if defined(__CUDA_ARCH__)
-{_SQUARE_ROOT}
-    return wp::vec2f({_GUARDED}, rs);
-#else
-    float r = wp::length(a);
-    return wp::vec2f(r, 1.0f / r);
 #endif
 """
 
@@ -109,12 +101,6 @@ def reciprocal_estimate32(x: wp.float32) -> wp.float32:
 def length32(a: wp.vec3f) -> wp.float32: ...
 
 
-@wp.func_native(_LENGTH_INVERSE)
-def length_inverse32(a: wp.vec3f) -> wp.vec2f:
-    """(length32(a), about 1 / |a|): the reciprocal square root's hardware estimate on CUDA."""
-    ...
-
-
 @wp.func_native(_RECIPROCAL)
 def reciprocal32(x: wp.float32) -> wp.float32: ...
 
@@ -131,19 +117,11 @@ def plain_reciprocal(x: Any):
 
 @functools.cache
 def rounded_funcs(scalar, branchless: bool = True):
-    """(length, reciprocal, length_inverse) of a kernel in `scalar`: the branchless float32 ones,
-    or Warp's own (float64, or `branchless` off: for fast math, which makes Warp's own
-    approximate), length_inverse then giving the length and 1 / length."""
+    """(length, reciprocal) of a kernel in `scalar`: the branchless float32 ones, or Warp's own
+    (float64, or `branchless` off: for fast math, which makes Warp's own approximate)."""
     if scalar == wp.float32 and branchless:
-        return length32, reciprocal32, length_inverse32
-    vec2 = wp.types.vector(2, scalar)
-
-    @wp.func
-    def plain_length_inverse(a: wp.types.vector(3, scalar)):
-        r = wp.length(a)
-        return vec2(r, scalar(1.0) / r)
-
-    return plain_length, plain_reciprocal, plain_length_inverse
+        return length32, reciprocal32
+    return plain_length, plain_reciprocal
 
 
 @functools.cache

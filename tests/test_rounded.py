@@ -1,12 +1,14 @@
 """The branchless float32 length and reciprocal (kernels/rounded.py) are CUDA's exactly rounded
-ones, bit for bit, over the range a bond's geometry can take and beyond it. On the CPU both are
-Warp's own length and division, so there is nothing to compare: CUDA only."""
+ones, bit for bit, over the range a bond's geometry can take and beyond it; the estimates are
+within PTX's bounds of the exact values. On the CPU these are Warp's own length and division, so
+there is nothing to compare: CUDA only."""
 
 import numpy as np
 import pytest
 import warp as wp
 
-from warp_pd.kernels.rounded import SMALLEST_FAST_SQUARE, length32, length_inverse32, reciprocal32
+from warp_pd.kernels.rounded import (SMALLEST_FAST_SQUARE, length32, reciprocal32, reciprocal_estimate32,
+                                     root_inverse_estimate32)
 
 
 @wp.kernel
@@ -25,10 +27,11 @@ def both_reciprocals(x: wp.array(dtype=wp.float32), ours: wp.array(dtype=wp.floa
 
 
 @wp.kernel
-def length_and_inverse(a: wp.array(dtype=wp.vec3f), ours: wp.array(dtype=wp.vec2f), lengths: wp.array(dtype=wp.float32)):
+def estimates(x: wp.array(dtype=wp.float32), roots: wp.array(dtype=wp.vec2f),
+              reciprocals: wp.array(dtype=wp.float32)):
     i = wp.tid()
-    ours[i] = length_inverse32(a[i])
-    lengths[i] = length32(a[i])
+    roots[i] = root_inverse_estimate32(x[i])
+    reciprocals[i] = reciprocal_estimate32(x[i])
 
 
 def run(kernel, values, device):
@@ -76,19 +79,26 @@ def test_reciprocal_is_warps_exactly_rounded_division(device):
     assert np.array_equal(ours.view(np.uint32), warps.view(np.uint32))
 
 
-def test_length_with_its_inverse_estimate(device):
-    # the same length as length32, bit for bit, and 1/|a| from rsqrt.approx: PTX's bound on its
-    # relative error is 2^-22.9 (about 1.1 ulp), and the squared length it takes carries three
-    # roundings (3 u relative, u = 2^-24), half of which its reciprocal square root inherits
+def test_the_estimates_are_within_ptxs_bounds(device):
+    # sqrt(x) ~ x rs and 1/sqrt(x) ~ rs from rsqrt.approx, whose relative error PTX bounds by
+    # 2^-22.9, x rs with one rounding more (2^-24); 1/x from rcp.approx, within 1 ulp (2^-23
+    # relative). Squares below 2^-101, and below 0 (round-off's), give a root of 0.
     if not device.startswith("cuda"):
-        pytest.skip("on the CPU kernels/rounded.py is Warp's own length and division")
+        pytest.skip("on the CPU kernels/rounded.py is Warp's own square root and division")
     rng = np.random.default_rng(8)
-    a = (rng.standard_normal((1 << 16, 3)) * 10.0 ** rng.uniform(-12, 12, (1 << 16, 1))).astype(np.float32)
-    a_dev = wp.array(a, dtype=wp.vec3f, device=device)
-    ours = wp.zeros(a.shape[0], dtype=wp.vec2f, device=device)
-    lengths = wp.zeros(a.shape[0], dtype=wp.float32, device=device)
-    wp.launch(length_and_inverse, dim=a.shape[0], inputs=[a_dev, ours, lengths], device=device)
-    r, inverse = ours.numpy()[:, 0], ours.numpy()[:, 1].astype(np.float64)
-    assert np.array_equal(r.view(np.uint32), lengths.numpy().view(np.uint32))
-    exact = 1.0 / np.sqrt((a.astype(np.float64) ** 2).sum(axis=1))
-    assert np.max(np.abs(inverse / exact - 1.0)) <= 2.0**-22.9 + 1.5 * 2.0**-24
+    x = (10.0 ** rng.uniform(-29, 29, 1 << 16)).astype(np.float32)
+    x[:64] = -x[:64]
+    x[64:128] = x[64:128] * np.float32(1e-5)
+    x[64:128] = np.minimum(x[64:128], np.float32(0.5 * SMALLEST_FAST_SQUARE))
+    x_dev = wp.array(x, dtype=wp.float32, device=device)
+    roots = wp.zeros(x.shape[0], dtype=wp.vec2f, device=device)
+    reciprocals = wp.zeros(x.shape[0], dtype=wp.float32, device=device)
+    wp.launch(estimates, dim=x.shape[0], inputs=[x_dev, roots, reciprocals], device=device)
+    r, inverse = roots.numpy()[:, 0].astype(np.float64), roots.numpy()[:, 1].astype(np.float64)
+    x64 = x.astype(np.float64)
+    assert np.all(r[:128] == 0.0)
+    big = x64 >= SMALLEST_FAST_SQUARE
+    assert big.sum() > 60_000
+    assert np.max(np.abs(r[big] / np.sqrt(x64[big]) - 1.0)) <= 2.0**-22.9 + 2.0**-24
+    assert np.max(np.abs(inverse[big] * np.sqrt(x64[big]) - 1.0)) <= 2.0**-22.9
+    assert np.max(np.abs(reciprocals.numpy().astype(np.float64) * x64 - 1.0)) <= 2.0**-23
