@@ -266,7 +266,7 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
                     x_j[q] = cell_position(cell_shift(cell, offset), dims, coords)
                 else:
                     partners[q] = next_partners[q]
-                if kq < count:
+                if q == 0 or kq < count:  # slot k itself is below the count (the loop test)
                     live[q] = 1
                 if wp.static(plastic):
                     sp_old[q] = load_stretch_at(plastic_stretch, sp_at, b)
