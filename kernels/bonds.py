@@ -47,9 +47,10 @@ UNROLL = 2
 # 80 was the fastest of 64-96 (1e7: 84.5 -> 88.5 G explicit, 87.9 -> 104.6 stencil; the ice case
 # 0.0501 -> 0.0418 ms a step). Fewer registers spill: docs/performance.md.
 CUDA_REGISTERS = {wp.float32: 64, wp.float64: 80}
-# Threads a block of the kernel on CUDA. A multi-wave float32 grid runs at 56 registers in
-# blocks of 128: 9 blocks (36 warps) fit a multiprocessor's 64 Ki registers, where blocks of
-# 256 at 56 or 64 fit 4 (32 warps); docs/performance.md has the timings.
+# Registers and threads a block for a multi-wave grid on CUDA: in float32, 56 in blocks of 128,
+# so that 9 blocks (36 warps) fit a multiprocessor's 64 Ki registers, where blocks of 256 at 56
+# or 64 fit 4 (32 warps) (H100, the stencil 1e7 block: 254.1 -> 267.7 G bond updates/s; 48
+# registers spill, docs/performance.md).
 CUDA_BLOCK = {wp.float32: (56, 128)}
 # Where the whole grid is resident at once, the cap buys no occupancy: a float32 grid that fits
 # one wave at 80 registers (3 blocks of 256 threads in a multiprocessor's 64 Ki registers) takes
@@ -84,14 +85,15 @@ def bond_force_kernel(scalar, parabolic: bool, plastic: bool, damage: bool, brea
     row's counts to the point update (`advance_func(counts=False)`): its threads from
     LEAD_THREADS on take the bonds.
     `fast_math` compiles it with approximate square roots and divisions (CUDA). With
-    `references` (stencil only), xi and |xi| come from the stencil's table per offset
-    (warp_pd/stencil.py): no positions loaded, one square root a bond instead of two.
+    `references` (stencil only), xi, |xi|, |xi|^2 and c(|xi|) V come from the stencil's table per
+    offset (warp_pd/stencil.py): no positions loaded, r from r0^2 + (r^2 - r0^2).
     `max_registers` (CUDA; 0: the compiler's choice) caps the registers a thread, for more
     threads resident per multiprocessor. `lanes`, the threads a point, is built in, so that the
     slot arithmetic is by a constant (H100: 1-2% a step on the ice case and the large blocks).
     With `one_division` (CUDA), the stretch and the force's 1/r come from one reciprocal,
     w = 1 / (denominator r): s = numerator (r w), 1/r = denominator w, each a few ulp from the
-    exactly rounded quotient (`divides_once`). With `loads_ahead`, for a grid resident at once, a
+    exactly rounded quotient (`divides_once`); with `references`, s = numerator / denominator and
+    r from the hardware's estimates (kernels/rounded.py: root_funcs). With `loads_ahead`, for a grid resident at once, a
     thread loads the model's values (x0, its bond count, its first partners) before it waits for the
     kernel before (kernels/grid_dependency.py), else it waits first: only the first wave starts during
     the kernel before, and in a grid of several the loads ahead cost (H100, the stencil 1e7 block:

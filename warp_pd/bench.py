@@ -105,7 +105,8 @@ def stored_bytes(model: Model, state: State) -> tuple[float, float]:
         if a is not None:
             total += nbytes(a)
     if model.stencil is not None:
-        tables = model.stencil.inputs + model.stencil.pair_inputs + [model.stencil.references, model.stencil.class_slots]
+        st = model.stencil
+        tables = st.inputs + st.pair_inputs + [st.references, st.class_slots]
         total += sum(nbytes(a) for a in tables if isinstance(a, wp.array))
     return bond / max(model.n_bonds, 1), total / max(model.n_bonds, 1)
 
