@@ -31,7 +31,7 @@ from .cpu_bonds import eval_packet_forces, eval_pair_forces
 from .finish import last_to_finish
 from .fixed_point import damage_quanta
 from .grid_dependency import wait_for_prior_grids, waits_first
-from .launch import LaunchPlan, launch, launch_together
+from .launch import BLOCK_THREADS, LaunchPlan, launch, launch_together
 from .rounded import root_funcs, rounded_funcs
 from .stencil import cell_class, cell_shift, lattice_cell, position_func
 from .structure import LEAD_THREADS, NO_STRUCTURES, Structures, advance_func, structures_of
@@ -57,7 +57,6 @@ CUDA_BLOCK = {wp.float32: (56, 128)}
 # 80, for more loads in flight (H100, the base case: 1.565-1.577 -> 1.518-1.520 s; at 64 a
 # multi-wave grid runs faster, docs/performance.md).
 ONE_WAVE_REGISTERS = 80
-BLOCK_THREADS = 256  # Warp's default block
 REGISTERS_PER_SM = 65536  # sm_70 to sm_90
 
 

@@ -13,6 +13,8 @@ import warp as wp
 from .packets import PacketPlan
 from .pairs import PairPlan
 
+BLOCK_THREADS = 256  # Warp's default block
+
 
 @dataclass
 class LaunchPlan:
@@ -93,7 +95,7 @@ class RecordedLaunches:
         entry[0].launch()
 
 
-def launch(kernel, dim: int, inputs: list, outputs: list, device: str, state, block: int = 256) -> None:
+def launch(kernel, dim: int, inputs: list, outputs: list, device: str, state, block: int = BLOCK_THREADS) -> None:
     """wp.launch (on CUDA in blocks of `block` threads), but on the CPU replayed from a recording
     kept with `state` (the step's arguments are the same every step). On CUDA, blocks of steps
     are CUDA graphs already."""

@@ -24,22 +24,20 @@ import warp as wp
 # finite float.
 SMALLEST_FAST_SQUARE = 2.0**-101
 
+# The same test in C, on the bits: x >= 2^-101, where a square root is taken as 0 below.
+_IN_FAST_RANGE = "x >= __int_as_float(0x0d000000)"
+
 # x = |a|^2 as wp::length contracts it, its reciprocal square root's estimate rs, and the
 # exactly rounded r = sqrt(x) from one refinement of x rs (CUDA's fast path).
-_SQUARE_ROOT = """
+_LENGTH = f"""
+#if defined(__CUDA_ARCH__)
     float x = __fmaf_rn(a[2], a[2], __fmaf_rn(a[0], a[0], __fmul_rn(a[1], a[1])));  // as wp::length contracts
     float rs;
     asm("rsqrt.approx.ftz.f32 %0, %1;" : "=f"(rs) : "f"(x));
     float r = __fmul_rn(x, rs);
     float e = __fmaf_rn(-r, r, x);
     r = __fmaf_rn(e, __fmul_rn(rs, 0.5f), r);
-"""
-_GUARDED = "x >= __int_as_float(0x0d000000) ? r : 0.0f"  # 2^-101
-
-_LENGTH = f"""
-#if defined(__CUDA_ARCH__)
-{_SQUARE_ROOT}
-    return {_GUARDED};
+    return {_IN_FAST_RANGE} ? r : 0.0f;
 #else
     return wp::length(a);
 #endif
@@ -61,11 +59,11 @@ _RECIPROCAL = """
 # quotient only through s itself: the hardware estimates, within 2^-22.9 (rsqrt) and 1 ulp (rcp)
 # relative, without the refinements that make them exactly rounded. r comes from its square,
 # which the stencil has without the vector's own: r^2 = r0^2 + (r^2 - r0^2).
-_ROOT_INVERSE_ESTIMATE = """
+_ROOT_INVERSE_ESTIMATE = f"""
 #if defined(__CUDA_ARCH__)
     float rs;
     asm("rsqrt.approx.ftz.f32 %0, %1;" : "=f"(rs) : "f"(x));
-    return wp::vec2f(x >= __int_as_float(0x0d000000) ? __fmul_rn(x, rs) : 0.0f, rs);
+    return wp::vec2f({_IN_FAST_RANGE} ? __fmul_rn(x, rs) : 0.0f, rs);
 #else
     float r = x > 0.0f ? wp::sqrt(x) : 0.0f;
     return wp::vec2f(r, 1.0f / r);

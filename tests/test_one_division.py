@@ -1,7 +1,7 @@
 """The directed kernel's stretch and 1/r from one reciprocal (CUDA's default, kernels/bonds.py:
-divides_once; with the stencil's table, the stretch from one reciprocal and 1/r from the square
-root's estimate), built here on every device: within a few ulp of the two exactly rounded
-divisions, and the same law at the extremes."""
+divides_once; with the stencil's table, the stretch and r from the hardware's estimates of a
+reciprocal and a reciprocal square root), built here on every device: within a few ulp of the two
+exactly rounded divisions, and the same law at the extremes."""
 
 import numpy as np
 import pytest
@@ -33,7 +33,8 @@ def test_one_division_moves_the_forces_by_round_off_only(device, layout, referen
     assert not np.array_equal(one, two)  # the other arithmetic did run
     # s = numerator (r w) with w = 1/(denominator r) adds about 3 eps (two more roundings,
     # eps = 2^-24) to s, and 1/r = denominator w about 2 eps to the force's direction; with the
-    # table, s = numerator (1/denominator) adds 1 eps, and 1/r, rsqrt's estimate (CUDA), 2^-22.9.
+    # table (CUDA), s = numerator rcp(denominator) adds about 2 eps (rcp's 1 ulp), and r and 1/r
+    # from rsqrt's estimate of r^2 = r0^2 + numerator about 2^-22.9 each.
     if not references:
         # Here float32's error in s = (r - r0)/r0 is the cancellation in r - r0, about
         # 2 eps r0/|r - r0| = 2e4 eps relative at |s| = 1e-4: the two forms differ by ~1e-4 of
@@ -65,7 +66,8 @@ def test_a_bond_pressed_to_zero_length_breaks_in_compression(device, one_divisio
 def test_a_stencil_bond_pressed_to_zero_length_breaks_in_compression(device, monkeypatch):
     # float32 with the table (CUDA's own arithmetic, built here on every device): at r = 0 the
     # stretch eta . (xi + y) / (r0 (r + r0)) = -r0^2 / r0^2 = -1 to round-off, below s_c, and the
-    # bond adds nothing (its 1/r, infinite, is not used where r = 0).
+    # bond adds nothing: broken, its force is not added (r from r0^2 + numerator, a few ulp of r0^2,
+    # may be 0 or about 2.4e-4 r0).
     monkeypatch.setattr(bonds, "divides_once", lambda model: True)
     monkeypatch.setattr(bonds, "takes_reference_table", lambda model: model.stencil is not None)
     cfg = make_scenario(body={"points": [2, 1, 1], "spacing_m": 0.1, "horizon_ratio": 1.5},

@@ -143,8 +143,7 @@ def test_stencil_tables_are_small():
     # one float32 per slot the sheet's 24,300 points hold (its plastic stretches alone).
     st = build_stencil((90, 90, 3), (0.0, 0.0, 0.0), 0.1, 3.0, BOND_TOLERANCE, wp.float32, "cpu",
                        stiffness=bond_stiffness(1.0, 1.0, 1.0, parabolic=False))
-    tables = st.inputs + st.pair_inputs + [st.references, st.class_slots]
-    table_bytes = sum(a.capacity for a in tables if isinstance(a, wp.array))
+    table_bytes = sum(a.capacity for a in st.device_arrays)
     assert st.size == 120  # |d| <= 3 without d = (0, 0, +-3), which no 3-layer sheet holds
     assert table_bytes < 0.02 * 90 * 90 * 3 * 120 * 4
 

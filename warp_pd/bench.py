@@ -105,9 +105,7 @@ def stored_bytes(model: Model, state: State) -> tuple[float, float]:
         if a is not None:
             total += nbytes(a)
     if model.stencil is not None:
-        st = model.stencil
-        tables = st.inputs + st.pair_inputs + [st.references, st.class_slots]
-        total += sum(nbytes(a) for a in tables if isinstance(a, wp.array))
+        total += sum(nbytes(a) for a in model.stencil.device_arrays)
     return bond / max(model.n_bonds, 1), total / max(model.n_bonds, 1)
 
 

@@ -157,8 +157,8 @@ class Model:
 
     @property
     def reference_input(self) -> wp.array:
-        """The stencil's record per offset, its reference vector, length and bond stiffness
-        (CUDA's directed kernel; warp_pd/stencil.py); a placeholder in the explicit layout."""
+        """The stencil's record per offset: its reference vector, length, bond stiffness and squared
+        length (CUDA's directed kernel; warp_pd/stencil.py); a placeholder in the explicit layout."""
         return self.stencil.references if self.stencil is not None else self.placeholders()[10]
 
     @property

@@ -20,7 +20,8 @@ positions gathered, no square root for r0. Those differ from x0_j - x0_i, a diff
 rounded positions, by round-off (the table's are the nearer to the lattice's), which is what the
 kernel's bound on the two layouts' agreement there allows. The same table holds each offset's
 bond stiffness c(|xi|) V (the micromodulus at that length times the point volume, also from
-float64), which the kernel would otherwise compute per bond.
+float64), which the kernel would otherwise compute per bond, and |xi|^2, from which the kernel
+takes a bond's squared length.
 """
 
 from __future__ import annotations
@@ -74,6 +75,11 @@ class Stencil:
     def pair_inputs(self) -> list:
         """The further tables the pair kernel takes: where a bond's other end keeps it."""
         return [self.class_first_upper, self.slot_of, self.opposite]
+
+    @property
+    def device_arrays(self) -> list:
+        """Every table on the device, for what the stencil holds in memory."""
+        return [v for v in vars(self).values() if isinstance(v, wp.array)]
 
 
 def _axis_classes(n: int, reach: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
